@@ -1,1 +1,1 @@
-//! placeholder
+//! gaitcap-exporters (being written)

@@ -1,0 +1,69 @@
+//! The command line: parses arguments, wires the stages together, shows progress and writes files.
+//!
+//! Exit codes: 0 success, 1 the work failed (bad input, no walker found, a write error), 2 bad usage.
+
+mod commands;
+
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Markerless capture of walking people from side-on video.
+///
+/// gaitcap finds a walker in ordinary side-on video, without markers, and measures the motion of their legs
+/// (hip, knee, ankle and pelvis angles, 2-D joints and leg contours), following Wagg & Nixon (2004).
+#[derive(Debug, Parser)]
+#[command(name = "gaitcap", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Show the size, frame rate and length of a frame folder or video
+    Info(commands::info::Args),
+}
+
+/// Runs the command line with `args` (program name first) and returns the process exit code.
+pub fn main<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let result = match cli.command {
+        Command::Info(a) => commands::info::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}", render_error(&e));
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Renders an error chain as `error: ...` with `Caused by:` lines (hints stay inside the messages).
+fn render_error(e: &anyhow::Error) -> String {
+    let mut out = format!("error: {e}");
+    let causes: Vec<String> = e.chain().skip(1).map(ToString::to_string).collect();
+    if !causes.is_empty() {
+        out.push_str("\n\nCaused by:");
+        for c in causes {
+            out.push_str(&format!("\n  {c}"));
+        }
+    }
+    out
+}

@@ -1,0 +1,6 @@
+//! The gait model: normative joint curves as periodic Hermite splines (and, as it grows, the anthropometric
+//! body, leg widths by Hough and the occlusion model of the paper's "Global Articulated Motion Extraction" and
+//! "Global Leg Shape Extraction").
+
+pub mod hermite;
+pub mod normative;

@@ -1,0 +1,255 @@
+//! Safe output: files written atomically (temporary file in the same folder, then rename), and output folders
+//! that are never overwritten without `--force`.
+//!
+//! A run that fails, or is interrupted, leaves earlier results as they were: nothing is renamed into place
+//! until it is complete.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+/// A problem writing results.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The output exists and `--force` was not given.
+    #[error("{path} already exists and holds results\n\nhint: pass `--force` to overwrite it, or choose another output")]
+    Exists {
+        /// The output path.
+        path: String,
+    },
+    /// A write, rename or folder creation failed.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The path being written.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+fn write_error(path: &Path, source: std::io::Error) -> OutputError {
+    OutputError::Write {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Whether existing outputs may be replaced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Overwrite {
+    /// Refuse to replace existing results (the default).
+    #[default]
+    Refuse,
+    /// Replace them (`--force`).
+    Force,
+}
+
+/// Creates `dir` for new results.
+///
+/// # Errors
+/// [`OutputError::Exists`] if `dir` exists and is not empty and `overwrite` is [`Overwrite::Refuse`];
+/// [`OutputError::Write`] if it cannot be created.
+pub fn prepare_dir(dir: &Path, overwrite: Overwrite) -> Result<(), OutputError> {
+    if dir.exists() {
+        let non_empty = std::fs::read_dir(dir)
+            .map_err(|e| write_error(dir, e))?
+            .next()
+            .is_some();
+        if !dir.is_dir() || (non_empty && overwrite == Overwrite::Refuse) {
+            return Err(OutputError::Exists {
+                path: dir.display().to_string(),
+            });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `path` atomically: the content goes to a temporary file beside it, is flushed to disk, and is then
+/// renamed over `path`. On any error the temporary file is removed and `path` is untouched.
+///
+/// # Errors
+/// If the folder is not writable, the disk is full, or `write` fails.
+pub fn write_atomic<F>(path: &Path, write: F) -> Result<(), OutputError>
+where
+    F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
+{
+    let tmp = temp_path(path);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(file);
+        write(&mut w)?;
+        let file = w
+            .into_inner()
+            .map_err(std::io::IntoInnerError::into_error)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(write_error(path, e));
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically.
+///
+/// # Errors
+/// As [`write_atomic`].
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, |w| w.write_all(bytes))
+}
+
+/// Builds a set of outputs in a staging folder beside `dir`, then swaps it into place, so a failed or
+/// interrupted run never leaves a half-written folder and never damages earlier results.
+#[derive(Debug)]
+pub struct StagedDir {
+    target: PathBuf,
+    staging: PathBuf,
+    overwrite: Overwrite,
+}
+
+impl StagedDir {
+    /// Starts a staged output folder for `target`.
+    ///
+    /// # Errors
+    /// [`OutputError::Exists`] if `target` holds results and `overwrite` is [`Overwrite::Refuse`]; a write
+    /// error if the staging folder cannot be made.
+    pub fn new(target: &Path, overwrite: Overwrite) -> Result<Self, OutputError> {
+        if target.exists() {
+            let non_empty = !target.is_dir()
+                || std::fs::read_dir(target)
+                    .map_err(|e| write_error(target, e))?
+                    .next()
+                    .is_some();
+            if non_empty && overwrite == Overwrite::Refuse {
+                return Err(OutputError::Exists {
+                    path: target.display().to_string(),
+                });
+            }
+        }
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(|e| write_error(&parent, e))?;
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let staging = parent.join(format!(".{name}.{}.partial", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(|e| write_error(&staging, e))?;
+        }
+        std::fs::create_dir_all(&staging).map_err(|e| write_error(&staging, e))?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            overwrite,
+        })
+    }
+
+    /// The folder to write into while staging.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves the staged folder into place (replacing an earlier one only when forced).
+    ///
+    /// # Errors
+    /// If the rename fails; the staged results are then left in the staging folder, named in the message.
+    pub fn commit(self) -> Result<PathBuf, OutputError> {
+        let target = self.target.clone();
+        if target.exists() {
+            if self.overwrite == Overwrite::Refuse
+                && std::fs::read_dir(&target)
+                    .map(|mut d| d.next().is_some())
+                    .unwrap_or(true)
+            {
+                return Err(OutputError::Exists {
+                    path: target.display().to_string(),
+                });
+            }
+            let old = self.staging.with_extension("old");
+            std::fs::rename(&target, &old).map_err(|e| write_error(&target, e))?;
+            if let Err(e) = std::fs::rename(&self.staging, &target) {
+                let _ = std::fs::rename(&old, &target);
+                return Err(write_error(&target, e));
+            }
+            let _ = if old.is_dir() {
+                std::fs::remove_dir_all(&old)
+            } else {
+                std::fs::remove_file(&old)
+            };
+        } else {
+            std::fs::rename(&self.staging, &target).map_err(|e| write_error(&target, e))?;
+        }
+        let staging = self.staging.clone();
+        std::mem::forget(self);
+        debug_assert!(!staging.exists());
+        Ok(target)
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        // Not committed: discard the partial results.
+        let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_the_old_file_on_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.json");
+        write_bytes_atomic(&p, b"old").unwrap();
+        let e = write_atomic(&p, |w| {
+            w.write_all(b"half")?;
+            Err(std::io::Error::other("simulated disk full"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("simulated disk full"));
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temp left"
+        );
+    }
+
+    #[test]
+    fn staged_dir_refuses_existing_results_and_discards_on_drop() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let s = StagedDir::new(&out, Overwrite::Refuse).unwrap();
+        std::fs::write(s.path().join("x"), b"1").unwrap();
+        s.commit().unwrap();
+        assert!(matches!(
+            StagedDir::new(&out, Overwrite::Refuse),
+            Err(OutputError::Exists { .. })
+        ));
+        {
+            let s = StagedDir::new(&out, Overwrite::Force).unwrap();
+            std::fs::write(s.path().join("y"), b"2").unwrap();
+            // dropped without commit: like an interrupted run
+        }
+        assert!(out.join("x").exists() && !out.join("y").exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        let s = StagedDir::new(&out, Overwrite::Force).unwrap();
+        std::fs::write(s.path().join("y"), b"2").unwrap();
+        s.commit().unwrap();
+        assert!(!out.join("x").exists() && out.join("y").exists());
+    }
+}

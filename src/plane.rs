@@ -1,0 +1,149 @@
+//! `Plane<T>`: a row-major, tightly packed 2-D array of pixels, the image type of the extraction core.
+//!
+//! `image` decodes at the `io` edge; every later stage works on planes (gray `u8` frames, `f32` edge strength,
+//! accumulators). Kernels iterate rows with [`Plane::rows`] / `chunks_exact(width)` instead of indexing pixels.
+
+use serde::{Deserialize, Serialize};
+
+/// A `width` x `height` array stored row by row (`data[y * width + x]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plane<T> {
+    width: usize,
+    height: usize,
+    data: Vec<T>,
+}
+
+impl<T: Copy + Default> Plane<T> {
+    /// A plane filled with `T::default()`.
+    pub fn new(width: usize, height: usize) -> Self {
+        Self::filled(width, height, T::default())
+    }
+}
+
+impl<T: Copy> Plane<T> {
+    /// A plane filled with `value`.
+    pub fn filled(width: usize, height: usize, value: T) -> Self {
+        Self {
+            width,
+            height,
+            data: vec![value; width * height],
+        }
+    }
+
+    /// Value at (`x`, `y`), or `None` outside the plane.
+    pub fn get(&self, x: usize, y: usize) -> Option<T> {
+        (x < self.width && y < self.height).then(|| self.data[y * self.width + x])
+    }
+}
+
+impl<T> Plane<T> {
+    /// Wraps row-major `data`.
+    ///
+    /// # Panics
+    /// If `data.len() != width * height`.
+    pub fn from_vec(width: usize, height: usize, data: Vec<T>) -> Self {
+        assert_eq!(
+            data.len(),
+            width * height,
+            "plane data length does not match {width}x{height}"
+        );
+        Self {
+            width,
+            height,
+            data,
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// All pixels, row-major.
+    pub fn as_slice(&self) -> &[T] {
+        &self.data
+    }
+
+    /// All pixels, row-major, mutable.
+    pub fn as_mut_slice(&mut self) -> &mut [T] {
+        &mut self.data
+    }
+
+    /// Consumes the plane, returning its pixels.
+    pub fn into_vec(self) -> Vec<T> {
+        self.data
+    }
+
+    /// Row `y`.
+    ///
+    /// # Panics
+    /// If `y >= height`.
+    pub fn row(&self, y: usize) -> &[T] {
+        &self.data[y * self.width..(y + 1) * self.width]
+    }
+
+    /// Row `y`, mutable.
+    ///
+    /// # Panics
+    /// If `y >= height`.
+    pub fn row_mut(&mut self, y: usize) -> &mut [T] {
+        &mut self.data[y * self.width..(y + 1) * self.width]
+    }
+
+    /// Iterator over rows, top to bottom.
+    pub fn rows(&self) -> std::slice::ChunksExact<'_, T> {
+        self.data.chunks_exact(self.width.max(1))
+    }
+
+    /// Mutable iterator over rows, top to bottom.
+    pub fn rows_mut(&mut self) -> std::slice::ChunksExactMut<'_, T> {
+        self.data.chunks_exact_mut(self.width.max(1))
+    }
+}
+
+impl Plane<f32> {
+    /// Bilinear sample at real coordinates (pixel centres at integers); 0 outside the plane.
+    pub fn sample_bilinear(&self, x: f32, y: f32) -> f32 {
+        if !(x >= 0.0 && y >= 0.0) {
+            return 0.0;
+        }
+        let x0 = x.floor();
+        let y0 = y.floor();
+        let (xi, yi) = (x0 as usize, y0 as usize);
+        if xi + 1 >= self.width || yi + 1 >= self.height {
+            return self.get(xi, yi).unwrap_or(0.0);
+        }
+        let fx = x - x0;
+        let fy = y - y0;
+        let i = yi * self.width + xi;
+        let top = self.data[i] * (1.0 - fx) + self.data[i + 1] * fx;
+        let bottom = self.data[i + self.width] * (1.0 - fx) + self.data[i + self.width + 1] * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_cover_the_plane_in_order() {
+        let p = Plane::from_vec(3, 2, vec![1u8, 2, 3, 4, 5, 6]);
+        let rows: Vec<&[u8]> = p.rows().collect();
+        assert_eq!(rows, vec![&[1, 2, 3][..], &[4, 5, 6][..]]);
+        assert_eq!(p.get(2, 1), Some(6));
+        assert_eq!(p.get(3, 0), None);
+    }
+
+    #[test]
+    fn bilinear_interpolates_between_pixels() {
+        let p = Plane::from_vec(2, 2, vec![0.0f32, 1.0, 2.0, 3.0]);
+        assert!((p.sample_bilinear(0.5, 0.5) - 1.5).abs() < 1e-6);
+        assert_eq!(p.sample_bilinear(-1.0, 0.0), 0.0);
+    }
+}
