@@ -11,6 +11,7 @@ pub mod angles;
 pub mod body;
 pub mod capture;
 pub mod cli;
+pub mod eval;
 pub mod io;
 pub mod model;
 pub mod output;

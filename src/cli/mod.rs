@@ -24,6 +24,8 @@ struct Cli {
 enum Command {
     /// Show the size, frame rate and length of a frame folder or video
     Info(commands::info::Args),
+    /// Score captures against ground truth (per-joint angle RMS, 2-D joint error, coverage, period)
+    Eval(commands::eval::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -45,6 +47,7 @@ where
     };
     let result = match cli.command {
         Command::Info(a) => commands::info::run(&a),
+        Command::Eval(a) => commands::eval::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

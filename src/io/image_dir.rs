@@ -135,7 +135,7 @@ fn decode(path: &Path) -> Result<DynamicImage, IoError> {
             path: shown(path),
             source,
         })?;
-    if reader.format().is_none() {
+    if !has_image_magic(path) {
         return Err(bad("not a PNG or JPEG file (unrecognised content)".into()));
     }
     let mut limits = Limits::default();
@@ -144,6 +144,17 @@ fn decode(path: &Path) -> Result<DynamicImage, IoError> {
     limits.max_alloc = Some(MAX_FRAME_PIXELS * 4);
     reader.limits(limits);
     reader.decode().map_err(|e| bad(e.to_string()))
+}
+
+/// Whether the file starts like a PNG or a JPEG (the extension alone proves nothing).
+fn has_image_magic(path: &Path) -> bool {
+    const PNG: &[u8] = b"\x89PNG\r\n\x1a\n";
+    const JPEG: &[u8] = b"\xFF\xD8\xFF";
+    let mut head = [0u8; 8];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .unwrap_or(0);
+    head[..n].starts_with(PNG) || head[..n].starts_with(JPEG)
 }
 
 fn header_size(path: &Path) -> Result<(u32, u32), IoError> {
