@@ -2,5 +2,8 @@
 //! body, leg widths by Hough and the occlusion model of the paper's "Global Articulated Motion Extraction" and
 //! "Global Leg Shape Extraction").
 
+pub mod body2d;
 pub mod hermite;
+pub mod hough;
 pub mod normative;
+pub mod occlusion;
