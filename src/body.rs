@@ -83,6 +83,12 @@ impl Proportions {
     pub fn shank(&self) -> f64 {
         self.knee_height - self.ankle_height
     }
+
+    /// Distance between the two hip joint centres: the hip breadth less one thigh depth, since each joint
+    /// centre sits about half a thigh depth inside the skin (0.191 H - 0.105 H = 0.086 H, 15 cm at 1.75 m).
+    pub fn hip_joint_separation(&self) -> f64 {
+        self.hip_width - self.thigh_depth
+    }
 }
 
 #[cfg(test)]

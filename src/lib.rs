@@ -12,9 +12,11 @@ pub mod body;
 pub mod capture;
 pub mod cli;
 pub mod eval;
+pub mod events;
 pub mod io;
 pub mod model;
 pub mod output;
 pub mod plane;
+pub mod rig;
 
 pub use gaitcap_exporters as exporters;

@@ -121,6 +121,20 @@ pub fn leg_joints(
     }
 }
 
+/// Image positions of the (left, right) hip joints: the pelvis centre shifted by the pelvic axial rotation
+/// (Eq. 2), which moves the right hip forward by `separation/2 * sin(rotation)` and the left hip back by as
+/// much (the hips are `separation_px` apart across the body, seen edge-on).
+pub fn hip_positions(
+    pelvis: DVec2,
+    pelvis_rotation_deg: f64,
+    separation_px: f64,
+    direction: i8,
+) -> (DVec2, DVec2) {
+    let shift = 0.5 * separation_px * pelvis_rotation_deg.to_radians().sin();
+    let forward = DVec2::new(f64::from(direction.signum()), 0.0);
+    (pelvis - forward * shift, pelvis + forward * shift)
+}
+
 /// Front and back outline of a leg, `n` points each from hip to ankle (`n/2` along the thigh, the rest along
 /// the shank), offset from the bone axis by half the leg width. "Front" is the walking-direction side.
 pub fn leg_outline(
