@@ -11,6 +11,7 @@ pub mod angles;
 pub mod body;
 pub mod capture;
 pub mod cli;
+pub mod contour;
 pub mod eval;
 pub mod events;
 pub mod io;
