@@ -3,6 +3,8 @@
 //! "Global Leg Shape Extraction").
 
 pub mod body2d;
+pub mod evidence;
+pub mod fit;
 pub mod hermite;
 pub mod hough;
 pub mod normative;

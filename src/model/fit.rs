@@ -1,0 +1,429 @@
+//! Fitting the rigid gait model to the moving edges (the paper's "Global Articulated Motion Extraction").
+//!
+//! The normative hip, knee and ankle curves ([`NormativeCurves`]) are scaled in time to the walker's gait
+//! period and phase (Hermite splines, [`super::hermite`]) and then adapted to the individual: per joint an
+//! amplitude scale and an offset, plus the phase, the period and the pelvis offset, are refined so that the
+//! model's leg outlines and soles (Fig. 5a) lie on the moving edges of the whole sequence. Both legs share the
+//! same curves half a cycle apart, as the paper assumes; the far leg's points are weighted by the occlusion
+//! model (Fig. 6) so its hidden parts cast no vote, which is also what tells the near leg from the far one.
+//!
+//! Pelvic axial rotation follows Eq. 2 (`A_p cos(w t + phi)`, A_p = 5 deg) and the vertical oscillation Eq. 3
+//! (a sinusoid at twice the stride frequency, amplitude 0.013 H, body lowest just after each heel strike).
+//! The search is a coarse grid over phase followed by coordinate descent with shrinking steps: every
+//! evaluation averages evidence over the whole sequence, the averaging the paper relies on for robustness.
+
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::body2d::{hip_positions, leg_joints, leg_outline, LegGeometry, LegWidths};
+use super::evidence::FrameEvidence;
+use super::normative::NormativeCurves;
+use super::occlusion::Occlusion;
+use crate::body::Proportions;
+use crate::capture::LegJoints;
+
+/// Amplitude of pelvic axial rotation, degrees (Eq. 2: "approximately 5 deg for normal gait").
+pub const PELVIS_AMPLITUDE_DEG: f64 = 5.0;
+/// Phase of the pelvic rotation peak (right hip most forward) after right heel strike, fraction of the
+/// cycle (first harmonic of the Schwartz 2008 mean curve, METHOD.md 1.4).
+pub const PELVIS_PEAK_PHASE: f64 = 0.08;
+/// Amplitude of the vertical oscillation, fraction of height (METHOD.md 1.4: 2.2 cm at 1.7 m).
+pub const VERTICAL_AMPLITUDE: f64 = 0.013;
+/// Phase of the body's lowest point after each heel strike, fraction of the cycle (METHOD.md 1.4: 2-5 %).
+pub const VERTICAL_LOW_PHASE: f64 = 0.04;
+
+/// Which leg is nearer the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Leg {
+    /// The walker's left leg.
+    Left,
+    /// The walker's right leg.
+    Right,
+}
+
+/// Offset and amplitude scale of one joint's curve: `angle = mean + offset + scale (curve - mean)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JointAdjust {
+    /// Added to the curve, degrees.
+    pub offset_deg: f64,
+    /// Multiplies the curve's excursion about its mean.
+    pub scale: f64,
+}
+
+impl Default for JointAdjust {
+    fn default() -> Self {
+        Self {
+            offset_deg: 0.0,
+            scale: 1.0,
+        }
+    }
+}
+
+/// The parameters of the rigid model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GaitParams {
+    /// Time of a right heel strike, frames.
+    pub right_heel_strike: f64,
+    /// Gait period (stride), frames.
+    pub period_frames: f64,
+    /// Pelvis offset from the track, pixels.
+    pub pelvis_offset_px: [f64; 2],
+    /// Hip (thigh) curve adjustment.
+    pub hip: JointAdjust,
+    /// Knee curve adjustment.
+    pub knee: JointAdjust,
+    /// Ankle curve adjustment (its offset absorbs foot and shoe shape).
+    pub ankle: JointAdjust,
+}
+
+/// The walker's track as global motion estimates it: what the fit starts from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// +1 walking towards +x, -1 otherwise.
+    pub direction: i8,
+    /// Standing height, pixels.
+    pub height_px: f64,
+    /// Frames where the walker is fully in view, ascending.
+    pub frames: Vec<usize>,
+    /// Pelvis (mid-hip) centre line per frame of `frames`, without the vertical oscillation.
+    pub pelvis_px: Vec<[f64; 2]>,
+    /// Gait period estimate, frames.
+    pub period_frames: f64,
+    /// Time of a heel strike of either leg, frames (which leg is not known yet).
+    pub heel_strike_frame: f64,
+}
+
+/// One leg of the rigid model in one frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegPose {
+    /// Thigh angle, degrees.
+    pub hip_deg: f64,
+    /// Knee flexion, degrees.
+    pub knee_deg: f64,
+    /// Ankle dorsiflexion (image-plane convention), degrees.
+    pub ankle_deg: f64,
+    /// The leg's own gait phase in [0, 1), 0 at its heel strike.
+    pub phase: f64,
+    /// Joint positions.
+    pub joints: LegJoints,
+}
+
+/// The rigid model in one frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RigidFrame {
+    /// Frame index.
+    pub index: usize,
+    /// Pelvis centre, pixels.
+    pub pelvis_px: [f64; 2],
+    /// Pelvic axial rotation (Eq. 2), degrees, right hip forward positive.
+    pub pelvis_rotation_deg: f64,
+    /// Left leg.
+    pub left: LegPose,
+    /// Right leg.
+    pub right: LegPose,
+}
+
+/// Settings of the fit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FitConfig {
+    /// Points per outline side used in the score.
+    pub outline_points: usize,
+    /// Points along each sole.
+    pub sole_points: usize,
+    /// Phase grid of the coarse search (per cycle).
+    pub phase_steps: usize,
+    /// Rounds of coordinate descent.
+    pub rounds: usize,
+    /// Bounds on the amplitude scales (the synthetic walker varies them by +-20 %; real gait more).
+    pub scale_bounds: [f64; 2],
+    /// Bound on the joint offsets, degrees.
+    pub offset_bound_deg: f64,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        Self {
+            outline_points: 12,
+            sole_points: 5,
+            phase_steps: 40,
+            rounds: 8,
+            scale_bounds: [0.5, 1.6],
+            offset_bound_deg: 25.0,
+        }
+    }
+}
+
+/// Everything the model needs to pose the walker.
+pub struct Model<'a> {
+    /// Normative curves.
+    pub curves: &'a NormativeCurves,
+    /// Leg segment lengths in pixels.
+    pub geometry: LegGeometry,
+    /// Leg widths in pixels.
+    pub widths: LegWidths,
+    /// Hip joint separation in pixels.
+    pub hip_separation_px: f64,
+    /// Occlusion model.
+    pub occlusion: &'a Occlusion,
+    /// The track.
+    pub track: &'a Track,
+}
+
+impl<'a> Model<'a> {
+    /// A model for `track` with the anthropometric prior widths.
+    pub fn new(
+        curves: &'a NormativeCurves,
+        p: &Proportions,
+        occlusion: &'a Occlusion,
+        track: &'a Track,
+    ) -> Self {
+        Self {
+            curves,
+            geometry: LegGeometry::new(p, track.height_px),
+            widths: LegWidths::prior(p, track.height_px),
+            hip_separation_px: p.hip_joint_separation() * track.height_px,
+            occlusion,
+            track,
+        }
+    }
+
+    /// The near leg (`CONVENTIONS.md`: the right leg for a left-to-right walker).
+    pub fn near_leg(&self) -> Leg {
+        if self.track.direction >= 0 {
+            Leg::Right
+        } else {
+            Leg::Left
+        }
+    }
+
+    fn angle(&self, adj: &JointAdjust, curve: &super::hermite::PeriodicSpline, phase: f64) -> f64 {
+        let mean = curve.mean();
+        mean + adj.offset_deg + adj.scale * (curve.sample(phase) - mean)
+    }
+
+    /// Poses the model at track sample `k` (frame `track.frames[k]`).
+    pub fn pose(&self, params: &GaitParams, k: usize) -> RigidFrame {
+        let t = self.track.frames[k] as f64;
+        let dir = self.track.direction;
+        let phase_r = ((t - params.right_heel_strike) / params.period_frames).rem_euclid(1.0);
+        let tau = std::f64::consts::TAU;
+        let rotation = PELVIS_AMPLITUDE_DEG * (tau * (phase_r - PELVIS_PEAK_PHASE)).cos();
+        let dy = VERTICAL_AMPLITUDE
+            * self.track.height_px
+            * (2.0 * tau * (phase_r - VERTICAL_LOW_PHASE)).cos();
+        let base = self.track.pelvis_px[k];
+        let pelvis = DVec2::new(
+            base[0] + params.pelvis_offset_px[0],
+            base[1] + params.pelvis_offset_px[1] + dy,
+        );
+        let (hip_l, hip_r) = hip_positions(pelvis, rotation, self.hip_separation_px, dir);
+        let leg = |hip: DVec2, phase: f64| {
+            let c = self.curves;
+            let hip_deg = self.angle(&params.hip, &c.hip.mean, phase);
+            let knee_deg = self.angle(&params.knee, &c.knee.mean, phase).max(0.0);
+            let ankle_deg =
+                self.angle(&params.ankle, &c.ankle.mean, phase) + self.geometry.ankle_offset_deg;
+            LegPose {
+                hip_deg,
+                knee_deg,
+                ankle_deg,
+                phase,
+                joints: leg_joints(hip, hip_deg, knee_deg, ankle_deg, &self.geometry, dir),
+            }
+        };
+        RigidFrame {
+            index: self.track.frames[k],
+            pelvis_px: [pelvis.x, pelvis.y],
+            pelvis_rotation_deg: rotation,
+            right: leg(hip_r, phase_r),
+            left: leg(hip_l, (phase_r + 0.5).rem_euclid(1.0)),
+        }
+    }
+
+    /// Mean smoothed edge strength along the model's outlines and soles over all frames, the far leg's
+    /// points weighted by their expected visibility. Higher is better.
+    pub fn score(&self, params: &GaitParams, evidence: &[FrameEvidence], cfg: &FitConfig) -> f64 {
+        let near = self.near_leg();
+        let dir = self.track.direction;
+        let n = cfg.outline_points;
+        let (sum, weight) = (0..self.track.frames.len())
+            .map(|k| {
+                let f = self.pose(params, k);
+                let ev = &evidence[k];
+                let mut s = 0.0;
+                let mut w = 0.0;
+                for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
+                    let far = leg != near;
+                    let (front, back) = leg_outline(&pose.joints, &self.widths, n, dir);
+                    for (side, pts) in [(true, &front), (false, &back)] {
+                        for (i, p) in pts.iter().enumerate() {
+                            let vis = if far {
+                                self.occlusion.far_visibility(
+                                    pose.phase,
+                                    i as f64 / (n - 1) as f64,
+                                    side,
+                                )
+                            } else {
+                                1.0
+                            };
+                            s += vis * f64::from(ev.sample(*p));
+                            w += vis;
+                        }
+                    }
+                    let heel = DVec2::from_array(pose.joints.heel);
+                    let toe = DVec2::from_array(pose.joints.toe);
+                    let vis = if far { 0.5 } else { 1.0 };
+                    for i in 0..cfg.sole_points {
+                        let u = i as f64 / (cfg.sole_points - 1) as f64;
+                        s += vis * f64::from(ev.sample(heel + (toe - heel) * u));
+                        w += vis;
+                    }
+                }
+                (s, w)
+            })
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        if weight > 0.0 {
+            sum / weight
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The result of the fit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RigidFit {
+    /// Fitted parameters.
+    pub params: GaitParams,
+    /// Score of the fit (mean smoothed edge strength on the model, 0..1).
+    pub score: f64,
+    /// Score of the other leg labelling (the half-cycle alternative); close to `score` means ambiguous.
+    pub alternative_score: f64,
+    /// Score of the unadapted prior at the fitted phase and period.
+    pub prior_score: f64,
+}
+
+fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
+    let [lo, hi] = cfg.scale_bounds;
+    for adj in [&mut p.hip, &mut p.knee, &mut p.ankle] {
+        adj.scale = adj.scale.clamp(lo, hi);
+        adj.offset_deg = adj
+            .offset_deg
+            .clamp(-cfg.offset_bound_deg, cfg.offset_bound_deg);
+    }
+    let t = track.period_frames;
+    p.period_frames = p.period_frames.clamp(0.85 * t, 1.15 * t);
+    let bound = 0.1 * track.height_px;
+    for o in &mut p.pelvis_offset_px {
+        *o = o.clamp(-bound, bound);
+    }
+}
+
+/// Fits the model to the evidence (one [`FrameEvidence`] per track frame).
+pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> RigidFit {
+    let track = model.track;
+    let t0 = track.heel_strike_frame;
+    let period = track.period_frames;
+    let base = GaitParams {
+        right_heel_strike: t0,
+        period_frames: period,
+        pelvis_offset_px: [0.0, 0.0],
+        hip: JointAdjust::default(),
+        knee: JointAdjust::default(),
+        ankle: JointAdjust::default(),
+    };
+    // Coarse phase search over a whole cycle (both leg labellings are in it, half a cycle apart).
+    let candidates: Vec<GaitParams> = (0..cfg.phase_steps)
+        .map(|i| GaitParams {
+            right_heel_strike: t0 + period * i as f64 / cfg.phase_steps as f64,
+            ..base
+        })
+        .collect();
+    let scored: Vec<(f64, GaitParams)> = candidates
+        .par_iter()
+        .map(|c| (model.score(c, evidence, cfg), *c))
+        .collect();
+    let mut best = scored
+        .iter()
+        .copied()
+        .fold((f64::MIN, base), |a, b| if b.0 > a.0 { b } else { a });
+
+    // Coordinate descent with shrinking steps, from the best phase and from its half-cycle twin, so the
+    // leg labelling is decided by the adapted model rather than by the prior.
+    let refine = |start: GaitParams| -> (f64, GaitParams) {
+        let mut p = start;
+        let mut s = model.score(&p, evidence, cfg);
+        let h = track.height_px;
+        let mut steps = [
+            0.04 * period,
+            0.01 * period,
+            0.01 * h,
+            0.01 * h,
+            3.0,
+            0.1,
+            3.0,
+            0.1,
+            3.0,
+            0.1,
+        ];
+        for _ in 0..cfg.rounds {
+            for (i, step) in steps.iter_mut().enumerate() {
+                let mut improved = false;
+                for sign in [1.0, -1.0] {
+                    let mut q = p;
+                    let d = sign * *step;
+                    match i {
+                        0 => q.right_heel_strike += d,
+                        1 => q.period_frames += d,
+                        2 => q.pelvis_offset_px[0] += d,
+                        3 => q.pelvis_offset_px[1] += d,
+                        4 => q.hip.offset_deg += d,
+                        5 => q.hip.scale += d,
+                        6 => q.knee.offset_deg += d,
+                        7 => q.knee.scale += d,
+                        8 => q.ankle.offset_deg += d,
+                        _ => q.ankle.scale += d,
+                    }
+                    clamp_params(&mut q, cfg, track);
+                    let sq = model.score(&q, evidence, cfg);
+                    if sq > s {
+                        s = sq;
+                        p = q;
+                        improved = true;
+                        break;
+                    }
+                }
+                if !improved {
+                    *step *= 0.5;
+                }
+            }
+        }
+        (s, p)
+    };
+    let twin = GaitParams {
+        right_heel_strike: best.1.right_heel_strike + 0.5 * period,
+        ..best.1
+    };
+    let (a, b) = rayon::join(|| refine(best.1), || refine(twin));
+    let (winner, other) = if a.0 >= b.0 { (a, b) } else { (b, a) };
+    best = winner;
+    let mut params = best.1;
+    // Report the heel strike nearest the track's estimate, for readability.
+    let p = params.period_frames;
+    params.right_heel_strike =
+        t0 + (params.right_heel_strike - t0 + 0.5 * p).rem_euclid(p) - 0.5 * p;
+    let prior = GaitParams {
+        hip: JointAdjust::default(),
+        knee: JointAdjust::default(),
+        ankle: JointAdjust::default(),
+        ..params
+    };
+    RigidFit {
+        params,
+        score: best.0,
+        alternative_score: other.0,
+        prior_score: model.score(&prior, evidence, cfg),
+    }
+}
