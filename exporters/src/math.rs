@@ -42,6 +42,7 @@ impl EulerZxy {
     }
 
     /// The rotation `Rz(z) · Rx(x) · Ry(y)`.
+    #[cfg(test)]
     pub(crate) fn to_quat(self) -> DQuat {
         DQuat::from_rotation_z(self.z)
             * DQuat::from_rotation_x(self.x)

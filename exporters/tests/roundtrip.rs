@@ -128,3 +128,307 @@ fn bvh_of_a_gappy_motion_after_to_contiguous() {
         );
     }
 }
+
+mod gltf_tests {
+    use super::*;
+    use gaitcap_exporters::gltf::{self, GltfOptions};
+    use gaitcap_exporters::Projection;
+    use glam::{Mat4, Quat};
+    use serde_json::Value;
+
+    fn floats(json: &Value, bin: &[u8], accessor: usize) -> Vec<f32> {
+        let a = &json["accessors"][accessor];
+        let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+        assert!(view.get("byteStride").is_none());
+        let start = view["byteOffset"].as_u64().unwrap_or(0) as usize
+            + a["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let width = match a["type"].as_str().unwrap() {
+            "SCALAR" => 1,
+            "VEC3" => 3,
+            "VEC4" => 4,
+            "MAT4" => 16,
+            t => panic!("{t}"),
+        };
+        assert_eq!(a["componentType"], 5126);
+        let n = a["count"].as_u64().unwrap() as usize * width;
+        bin[start..start + 4 * n]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
+    fn roundtrip(binary: bool, projection: Projection) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir
+            .path()
+            .join(if binary { "walk.glb" } else { "walk.gltf" });
+        let skeleton = walker_skeleton();
+        let motion = walker_motion(&skeleton, gappy_indices());
+        let camera = side_camera(projection);
+        let options = GltfOptions {
+            binary,
+            ..GltfOptions::default()
+        };
+        gltf::write(&path, &skeleton, &motion, Some(&camera), &options).unwrap();
+        if !binary {
+            assert!(dir.path().join("walk.bin").exists());
+        }
+
+        let import = gltf::read(&path).unwrap();
+        let (s, m) = (&import.skeleton, &import.motion);
+        assert_eq!(m.frame_indices, motion.frame_indices);
+        assert_eq!(m.fps, motion.fps);
+        for f in 0..motion.frame_count() {
+            assert_same_pose(
+                (&skeleton, &motion, f),
+                (s, m, f),
+                &format!("glTF binary={binary} frame {f}"),
+            );
+        }
+        // Metadata survives.
+        assert_eq!(m.events, motion.events);
+        assert_eq!(m.extras, motion.extras);
+        assert_eq!(m.confidence, motion.confidence);
+        assert_eq!(import.camera, Some(camera));
+        let mesh = import.mesh.unwrap();
+        assert_eq!(mesh.name.as_deref(), Some("stick_figure"));
+        assert_eq!(mesh.vertex_count % 8, 0);
+        assert_eq!(mesh.triangle_count, mesh.vertex_count / 8 * 12);
+
+        // Blender-friendly: every joint with one child points its +Y at it.
+        let rest = s.rest_world();
+        for (i, _) in s.joints().iter().enumerate() {
+            let children = s.children(i);
+            if children.len() == 1 {
+                let c = children[0];
+                let towards =
+                    (Vec3::from(rest[c].translation) - Vec3::from(rest[i].translation)).normalize();
+                let y = rest[i].transform_vector3(Vec3::Y).normalize();
+                assert!(
+                    y.dot(towards) > 1.0 - 1e-5,
+                    "joint {} +Y {y:?} vs {towards:?}",
+                    s.joints()[i].name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn gltf_json_and_bin() {
+        roundtrip(
+            false,
+            Projection::Orthographic {
+                metres_per_pixel: 0.005,
+            },
+        );
+    }
+
+    #[test]
+    fn glb() {
+        roundtrip(true, Projection::Pinhole { focal_px: 800.0 });
+    }
+
+    /// The document itself: validator requirements from FORMATS.md 2.1.
+    #[test]
+    fn document_structure() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("walk.gltf");
+        let skeleton = walker_skeleton();
+        let motion = walker_motion(&skeleton, gappy_indices());
+        let camera = side_camera(Projection::Orthographic {
+            metres_per_pixel: 0.005,
+        });
+        gltf::write(
+            &path,
+            &skeleton,
+            &motion,
+            Some(&camera),
+            &GltfOptions::default(),
+        )
+        .unwrap();
+        let json: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        let bin = std::fs::read(dir.path().join("walk.bin")).unwrap();
+        assert_eq!(json["buffers"][0]["uri"], "walk.bin");
+        assert_eq!(
+            json["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
+            bin.len()
+        );
+
+        // Camera: orthographic half extents from metres_per_pixel and image size.
+        let cam = &json["cameras"][0]["orthographic"];
+        assert_eq!(cam["xmag"].as_f64().unwrap() as f32, 1.6);
+        assert_eq!(cam["ymag"].as_f64().unwrap() as f32, 0.9);
+
+        // Skinned mesh node at the scene root with no transform.
+        let nodes = json["nodes"].as_array().unwrap();
+        let mesh_node = nodes.iter().position(|n| n.get("mesh").is_some()).unwrap();
+        assert!(["translation", "rotation", "scale", "matrix"]
+            .iter()
+            .all(|k| nodes[mesh_node].get(*k).is_none()));
+        let scene_nodes: Vec<u64> = json["scenes"][0]["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
+        assert!(scene_nodes.contains(&(mesh_node as u64)) && scene_nodes.contains(&0));
+
+        // POSITION bounds, normalised weights.
+        let prim = &json["meshes"][0]["primitives"][0];
+        let pos = prim["attributes"]["POSITION"].as_u64().unwrap() as usize;
+        assert!(
+            json["accessors"][pos]["min"].is_array() && json["accessors"][pos]["max"].is_array()
+        );
+        let weights = floats(
+            &json,
+            &bin,
+            prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize,
+        );
+        assert!(weights
+            .chunks_exact(4)
+            .all(|w| (w.iter().sum::<f32>() - 1.0).abs() < 1e-6));
+
+        // Inverse bind matrices invert the rest world transforms of the joint nodes.
+        let import = gltf::read(&path).unwrap();
+        let rest = import.skeleton.rest_world();
+        let ibm = floats(
+            &json,
+            &bin,
+            json["skins"][0]["inverseBindMatrices"].as_u64().unwrap() as usize,
+        );
+        for (k, m) in ibm.chunks_exact(16).enumerate() {
+            let product = Mat4::from_cols_slice(m) * Mat4::from(rest[k]);
+            assert!(
+                product.abs_diff_eq(Mat4::IDENTITY, 1e-5),
+                "joint {k}: {product:?}"
+            );
+        }
+
+        // Animation: time = frame_index / fps with bounds; unit quaternions; no duplicate targets.
+        let animation = &json["animations"][0];
+        let input = animation["samplers"][0]["input"].as_u64().unwrap() as usize;
+        let times = floats(&json, &bin, input);
+        let expected: Vec<f32> = motion
+            .frame_indices
+            .iter()
+            .map(|&i| (i as f64 / 30.0) as f32)
+            .collect();
+        assert_eq!(times, expected);
+        assert_eq!(
+            json["accessors"][input]["min"][0].as_f64().unwrap() as f32,
+            expected[0]
+        );
+        assert_eq!(
+            json["accessors"][input]["max"][0].as_f64().unwrap() as f32,
+            *expected.last().unwrap()
+        );
+        let channels = animation["channels"].as_array().unwrap();
+        assert_eq!(channels.len(), skeleton.len() + 1);
+        let mut targets: Vec<(u64, String)> = channels
+            .iter()
+            .map(|c| {
+                (
+                    c["target"]["node"].as_u64().unwrap(),
+                    c["target"]["path"].as_str().unwrap().to_string(),
+                )
+            })
+            .collect();
+        targets.sort();
+        targets.dedup();
+        assert_eq!(targets.len(), channels.len());
+        for sampler in animation["samplers"].as_array().unwrap() {
+            let out = sampler["output"].as_u64().unwrap() as usize;
+            if json["accessors"][out]["type"] == "VEC4" {
+                let q = floats(&json, &bin, out);
+                for (k, c) in q.chunks_exact(4).enumerate() {
+                    let n = Quat::from_slice(c).length();
+                    assert!((n - 1.0).abs() < 1e-6, "|q| = {n}");
+                    if k > 0 {
+                        assert!(
+                            Quat::from_slice(c).dot(Quat::from_slice(&q[4 * k - 4..4 * k])) >= 0.0
+                        );
+                    }
+                }
+            }
+        }
+        let extras = &animation["extras"]["gaitcap"];
+        assert_eq!(extras["frame_indices"][2], 5);
+        assert_eq!(
+            extras["confidence"].as_array().unwrap().len(),
+            motion.frame_count()
+        );
+        assert_eq!(extras["events"][0]["kind"], "heel_strike");
+        assert_eq!(extras["extras"]["arms"], "synthesised");
+    }
+
+    #[test]
+    fn unaligned_bones_and_no_mesh_still_roundtrip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("plain.glb");
+        let skeleton = walker_skeleton();
+        let motion = walker_motion(&skeleton, vec![0, 5]);
+        let options = GltfOptions {
+            align_bones: false,
+            stick_figure: false,
+            ..GltfOptions::for_path(&path)
+        };
+        assert!(options.binary);
+        gltf::write(&path, &skeleton, &motion, None, &options).unwrap();
+        let import = gltf::read(&path).unwrap();
+        assert!(import.mesh.is_none() && import.camera.is_none());
+        // Without alignment the node frames are ours, so even rotations agree.
+        for (a, b) in motion.rotations.iter().zip(&import.motion.rotations) {
+            assert!(a.dot(*b).abs() > 1.0 - 1e-6);
+        }
+        for f in 0..2 {
+            assert_same_pose(
+                (&skeleton, &motion, f),
+                (&import.skeleton, &import.motion, f),
+                "unaligned",
+            );
+        }
+    }
+
+    #[test]
+    fn writer_and_reader_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let skeleton = walker_skeleton();
+        let motion = walker_motion(&skeleton, vec![1, 2]);
+        let err = gltf::write(
+            dir.path().join("x.glb"),
+            &skeleton,
+            &motion,
+            None,
+            &GltfOptions::default(),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("binary"), "{err}");
+        let empty = gaitcap_exporters::Motion::default();
+        assert!(gltf::write(
+            dir.path().join("x.gltf"),
+            &skeleton,
+            &empty,
+            None,
+            &GltfOptions::default()
+        )
+        .is_err());
+        let missing = gltf::read(dir.path().join("nope.gltf")).unwrap_err();
+        assert!(missing.to_string().contains("nope.gltf"));
+        std::fs::write(dir.path().join("junk.gltf"), b"{ not json").unwrap();
+        assert!(gltf::read(dir.path().join("junk.gltf")).is_err());
+        // A valid glTF without a skin.
+        std::fs::write(
+            dir.path().join("noskin.gltf"),
+            br#"{"asset":{"version":"2.0"},"nodes":[{"name":"a"}]}"#,
+        )
+        .unwrap();
+        let err = gltf::read(dir.path().join("noskin.gltf")).unwrap_err();
+        assert!(err.to_string().contains("no skin"), "{err}");
+        // A truncated .bin is reported, not a panic.
+        let path = dir.path().join("t.gltf");
+        gltf::write(&path, &skeleton, &motion, None, &GltfOptions::default()).unwrap();
+        std::fs::write(dir.path().join("t.bin"), [0u8; 16]).unwrap();
+        let err = gltf::read(&path).unwrap_err();
+        assert!(err.to_string().contains("byteLength"), "{err}");
+    }
+}
