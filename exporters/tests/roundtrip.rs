@@ -432,3 +432,189 @@ mod gltf_tests {
         assert!(err.to_string().contains("byteLength"), "{err}");
     }
 }
+
+mod usd_tests {
+    use super::*;
+    use gaitcap_exporters::usd::{self, UsdOptions};
+    use gaitcap_exporters::Projection;
+    use glam::{DMat4, DQuat, DVec3};
+
+    /// Every number in `text` (brackets, parentheses and commas are separators).
+    fn numbers(text: &str) -> Vec<f64> {
+        text.split(|c: char| "[](), ".contains(c))
+            .filter(|t| !t.is_empty())
+            .map(|t| t.parse().unwrap_or_else(|_| panic!("not a number: {t}")))
+            .collect()
+    }
+
+    /// `name = <value>` on one line.
+    fn attribute<'a>(usda: &'a str, name: &str) -> &'a str {
+        let line = usda
+            .lines()
+            .find(|l| l.trim_start().contains(&format!("{name} = ")))
+            .unwrap_or_else(|| panic!("no {name}"));
+        line.split_once(" = ").unwrap().1
+    }
+
+    /// The `time: values` entries of `name.timeSamples`.
+    fn samples(usda: &str, name: &str) -> Vec<(u32, Vec<f64>)> {
+        let header = format!("{name}.timeSamples = {{");
+        let mut lines = usda
+            .lines()
+            .skip_while(|l| !l.trim_end().ends_with(&header))
+            .skip(1);
+        let mut out = Vec::new();
+        for line in lines.by_ref() {
+            let line = line.trim();
+            if line == "}" {
+                break;
+            }
+            let (time, values) = line.split_once(": ").unwrap();
+            out.push((time.parse().unwrap(), numbers(values.trim_end_matches(','))));
+        }
+        assert!(!out.is_empty(), "no samples for {name}");
+        out
+    }
+
+    fn row_major(m: &[f64]) -> DMat4 {
+        // USD's row-vector rows are glam's columns.
+        DMat4::from_cols_slice(m)
+    }
+
+    #[test]
+    fn usd_samples_reproduce_world_positions() {
+        let skeleton = walker_skeleton();
+        let motion = walker_motion(&skeleton, gappy_indices());
+        let camera = side_camera(Projection::Orthographic {
+            metres_per_pixel: 0.005,
+        });
+        let mut out = Vec::new();
+        usd::write(
+            &mut out,
+            &skeleton,
+            &motion,
+            Some(&camera),
+            &UsdOptions::default(),
+        )
+        .unwrap();
+        let usda = String::from_utf8(out).unwrap();
+
+        // Stage metadata.
+        assert!(usda.starts_with("#usda 1.0\n"));
+        assert_eq!(attribute(&usda, "metersPerUnit"), "1");
+        assert_eq!(attribute(&usda, "upAxis"), "\"Y\"");
+        assert_eq!(attribute(&usda, "timeCodesPerSecond"), "30");
+        assert_eq!(attribute(&usda, "startTimeCode"), "3");
+        assert_eq!(attribute(&usda, "endTimeCode"), "17");
+        assert_eq!(attribute(&usda, "defaultPrim"), "\"Walker\"");
+        assert_eq!(attribute(&usda, "int[] heelStrikeLeft"), "[4]");
+        assert_eq!(attribute(&usda, "int[] toeOffRight"), "[11]");
+        assert!(attribute(&usda, "string extras").contains(r#"\"arms\":\"synthesised\""#));
+
+        // Joint paths encode the hierarchy.
+        let joints = attribute(&usda, "uniform token[] joints");
+        assert!(
+            joints.contains("\"Hips/Spine/Chest/LeftArm/LeftForeArm\""),
+            "{joints}"
+        );
+        let n = skeleton.len();
+
+        // bindTransforms are the rest world transforms of restTransforms.
+        let rest = numbers(attribute(&usda, "uniform matrix4d[] restTransforms"));
+        let bind = numbers(attribute(&usda, "uniform matrix4d[] bindTransforms"));
+        assert_eq!(rest.len(), 16 * n);
+        let mut world: Vec<DMat4> = Vec::new();
+        for (i, joint) in skeleton.joints().iter().enumerate() {
+            let local = row_major(&rest[16 * i..16 * i + 16]);
+            let w = joint.parent.map_or(local, |p| world[p] * local);
+            assert!(w.abs_diff_eq(row_major(&bind[16 * i..16 * i + 16]), 1e-6));
+            world.push(w);
+        }
+
+        let translations = samples(&usda, "float3[] translations");
+        let rotations = samples(&usda, "quatf[] rotations");
+        let scales = samples(&usda, "half3[] scales");
+        let confidence = samples(&usda, "custom float[] gaitcap:confidence");
+        let times: Vec<u32> = translations.iter().map(|s| s.0).collect();
+        assert_eq!(times, motion.frame_indices);
+        assert_eq!(scales.len(), times.len());
+        assert!(scales
+            .iter()
+            .all(|(_, v)| v.len() == 3 * n && v.iter().all(|&x| x == 1.0)));
+        for f in 0..motion.frame_count() {
+            let t = &translations[f].1;
+            let q = &rotations[f].1;
+            let mut world: Vec<DMat4> = Vec::new();
+            for (i, joint) in skeleton.joints().iter().enumerate() {
+                let rotation = DQuat::from_xyzw(q[4 * i + 1], q[4 * i + 2], q[4 * i + 3], q[4 * i]);
+                assert!((rotation.length() - 1.0).abs() < 1e-6);
+                let local = DMat4::from_rotation_translation(
+                    rotation,
+                    DVec3::from_slice(&t[3 * i..3 * i + 3]),
+                );
+                world.push(joint.parent.map_or(local, |p| world[p] * local));
+            }
+            let expected = skeleton.world_positions(&motion, f);
+            for i in 0..n {
+                let got = world[i].w_axis.truncate().as_vec3();
+                assert!(
+                    (got - expected[i]).length() < TOLERANCE_M,
+                    "frame {f} joint {i}: {got:?} vs {:?}",
+                    expected[i]
+                );
+            }
+            let c: Vec<f32> = confidence[f].1.iter().map(|&v| v as f32).collect();
+            assert_eq!(Some(&c[..]), motion.frame_confidence(f));
+        }
+
+        // Camera: orthographic apertures in tenths of a metre (640 px × 5 mm = 3.2 m → 32).
+        assert_eq!(attribute(&usda, "float horizontalAperture"), "32");
+        assert_eq!(attribute(&usda, "float verticalAperture"), "18");
+        assert_eq!(attribute(&usda, "token projection"), "\"orthographic\"");
+        assert_eq!(
+            attribute(&usda, "double3 xformOp:translate"),
+            "(0.4, 0.9, 6)"
+        );
+
+        // Skinned mesh: one joint index and weight per vertex.
+        let points = numbers(attribute(&usda, "point3f[] points"));
+        let indices = numbers(attribute(&usda, "int[] primvars:skel:jointIndices"));
+        let weights = numbers(attribute(&usda, "float[] primvars:skel:jointWeights"));
+        assert_eq!(points.len(), 3 * indices.len());
+        assert_eq!(weights.len(), indices.len());
+        assert!(indices.iter().all(|&j| j >= 0.0 && (j as usize) < n));
+        assert!(usda.contains("rel skel:skeleton = </Walker/Skel>"));
+        assert!(usda.contains("rel skel:animationSource = </Walker/Skel/Anim>"));
+    }
+
+    #[test]
+    fn usd_perspective_camera_and_sanitised_names() {
+        let skeleton = gaitcap_exporters::Skeleton::new(vec![
+            gaitcap_exporters::Joint::new("mixamorig:Hips", None, Vec3::new(0.0, 1.0, 0.0)),
+            gaitcap_exporters::Joint::new("mixamorig:Spine", Some(0), Vec3::new(0.0, 0.2, 0.0)),
+        ])
+        .unwrap();
+        let motion = gaitcap_exporters::Motion::rest(&skeleton, 25.0, 0);
+        let camera = side_camera(Projection::Pinhole { focal_px: 800.0 });
+        let mut out = Vec::new();
+        let options = UsdOptions {
+            stick_figure: false,
+            ..UsdOptions::default()
+        };
+        usd::write(&mut out, &skeleton, &motion, Some(&camera), &options).unwrap();
+        let usda = String::from_utf8(out).unwrap();
+        assert!(usda.contains(
+            r#"uniform token[] joints = ["mixamorig_Hips", "mixamorig_Hips/mixamorig_Spine"]"#
+        ));
+        assert!(
+            usda.contains(r#"uniform token[] jointNames = ["mixamorig:Hips", "mixamorig:Spine"]"#)
+        );
+        assert!(!usda.contains("def Mesh") && !usda.contains("gaitcap:confidence"));
+        // 36 mm filmback: focal 800 px of 640 px → 0.45 (tenths of a metre).
+        assert_eq!(attribute(&usda, "float focalLength"), "0.45");
+        assert_eq!(attribute(&usda, "float horizontalAperture"), "0.36");
+        assert_eq!(attribute(&usda, "float verticalAperture"), "0.2025");
+        let empty = gaitcap_exporters::Motion::default();
+        assert!(usd::write(&mut Vec::new(), &skeleton, &empty, None, &options).is_err());
+    }
+}
