@@ -14,6 +14,7 @@ pub mod cli;
 pub mod contour;
 pub mod eval;
 pub mod events;
+pub mod export;
 pub mod io;
 pub mod model;
 pub mod output;

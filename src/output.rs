@@ -253,3 +253,116 @@ mod tests {
         assert!(!out.join("x").exists() && out.join("y").exists());
     }
 }
+
+/// A set of files written into a hidden staging folder inside `dir`, then renamed into `dir` one by one once
+/// all of them are complete. Files of the same names already in `dir` are refused unless forced; other
+/// files in `dir` are left alone (so exports can go beside an existing `capture.json`).
+#[derive(Debug)]
+pub struct StagedFiles {
+    dir: PathBuf,
+    staging: PathBuf,
+    overwrite: Overwrite,
+}
+
+impl StagedFiles {
+    /// Starts staging files for `dir` (created if missing).
+    ///
+    /// # Errors
+    /// If `dir` or the staging folder cannot be created.
+    pub fn new(dir: &Path, overwrite: Overwrite) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+        let staging = dir.join(format!(".gaitcap-staging.{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(|e| write_error(&staging, e))?;
+        }
+        std::fs::create_dir(&staging).map_err(|e| write_error(&staging, e))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            staging,
+            overwrite,
+        })
+    }
+
+    /// The folder to write the files into.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves every staged file into place.
+    ///
+    /// # Errors
+    /// [`OutputError::Exists`] (before anything is moved) if a file of the same name exists and overwriting
+    /// is refused; a write error if a rename fails.
+    pub fn commit(self) -> Result<Vec<PathBuf>, OutputError> {
+        let mut staged: Vec<PathBuf> = Vec::new();
+        let mut stack = vec![self.staging.clone()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).map_err(|e| write_error(&d, e))? {
+                let p = e.map_err(|e| write_error(&d, e))?.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else {
+                    staged.push(p);
+                }
+            }
+        }
+        staged.sort();
+        let target = |p: &Path| self.dir.join(p.strip_prefix(&self.staging).unwrap_or(p));
+        if self.overwrite == Overwrite::Refuse {
+            if let Some(p) = staged.iter().map(|p| target(p)).find(|t| t.exists()) {
+                return Err(OutputError::Exists {
+                    path: p.display().to_string(),
+                });
+            }
+        }
+        let mut written = Vec::with_capacity(staged.len());
+        for p in &staged {
+            let t = target(p);
+            if let Some(parent) = t.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| write_error(parent, e))?;
+            }
+            std::fs::rename(p, &t).map_err(|e| write_error(&t, e))?;
+            written.push(t);
+        }
+        Ok(written)
+    }
+}
+
+impl Drop for StagedFiles {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}
+
+#[cfg(test)]
+mod staged_files_tests {
+    use super::*;
+
+    #[test]
+    fn files_land_beside_others_and_are_not_overwritten_unless_forced() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("capture.json"), b"keep").unwrap();
+        let s = StagedFiles::new(dir.path(), Overwrite::Refuse).unwrap();
+        std::fs::write(s.path().join("walk.bvh"), b"1").unwrap();
+        std::fs::create_dir(s.path().join("contours")).unwrap();
+        std::fs::write(s.path().join("contours/0.svg"), b"1").unwrap();
+        assert_eq!(s.commit().unwrap().len(), 2);
+        let s = StagedFiles::new(dir.path(), Overwrite::Refuse).unwrap();
+        std::fs::write(s.path().join("walk.bvh"), b"2").unwrap();
+        assert!(matches!(s.commit(), Err(OutputError::Exists { .. })));
+        assert_eq!(std::fs::read(dir.path().join("walk.bvh")).unwrap(), b"1");
+        let s = StagedFiles::new(dir.path(), Overwrite::Force).unwrap();
+        std::fs::write(s.path().join("walk.bvh"), b"2").unwrap();
+        s.commit().unwrap();
+        assert_eq!(std::fs::read(dir.path().join("walk.bvh")).unwrap(), b"2");
+        assert_eq!(
+            std::fs::read(dir.path().join("capture.json")).unwrap(),
+            b"keep"
+        );
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 3, "no staging folder left: {names:?}");
+    }
+}

@@ -26,6 +26,8 @@ enum Command {
     Info(commands::info::Args),
     /// Score captures against ground truth (per-joint angle RMS, 2-D joint error, coverage, period)
     Eval(commands::eval::Args),
+    /// Export a capture as BVH, glTF/GLB and USD skeletons, with the camera and contours
+    Export(commands::export::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -48,6 +50,7 @@ where
     let result = match cli.command {
         Command::Info(a) => commands::info::run(&a),
         Command::Eval(a) => commands::eval::run(&a),
+        Command::Export(a) => commands::export::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

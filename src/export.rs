@@ -1,0 +1,296 @@
+//! Writing a rigged capture in the formats animators and engines take: BVH (with a CSV of confidence and
+//! gait events beside it), glTF 2.0 (`.gltf` + `.bin` and `.glb`), USD (`.usda`), the camera (`camera.json`),
+//! the root curve of an in-place export, and the leg contours as an SVG sequence.
+//!
+//! Every file is staged and renamed into the output folder only when all are complete
+//! ([`crate::output::StagedFiles`]); files of the same names are not overwritten without `--force`.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::capture::{Capture, Px};
+use crate::exporters::bvh::{self, BvhOptions, BvhUnits};
+use crate::exporters::gltf::{self, GltfOptions};
+use crate::exporters::usd::{self, UsdOptions};
+use crate::exporters::{CameraFile, GaitEventKind, Side};
+use crate::output::{OutputError, Overwrite, StagedFiles};
+use crate::rig::Rig;
+
+/// An export format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Format {
+    /// Biovision hierarchy `.bvh`, with `NAME.csv` of per-frame confidence and gait events beside it.
+    Bvh,
+    /// glTF 2.0 JSON `.gltf` with a `.bin` buffer beside it.
+    Gltf,
+    /// glTF 2.0 binary `.glb` (one file).
+    Glb,
+    /// USD text `.usda` (UsdSkel).
+    Usd,
+}
+
+impl Format {
+    /// All formats, the default of `gaitcap export` and `gaitcap capture`.
+    pub const ALL: [Format; 4] = [Format::Bvh, Format::Gltf, Format::Glb, Format::Usd];
+}
+
+/// Length unit of BVH files.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Units {
+    /// Metres.
+    M,
+    /// Centimetres (Mixamo, MotionBuilder and most tools).
+    #[default]
+    Cm,
+}
+
+/// What to write.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExportConfig {
+    /// Formats to write.
+    pub formats: Vec<Format>,
+    /// File stem (`walk` gives `walk.bvh`, `walk.glb`, ...).
+    pub name: String,
+    /// BVH length unit.
+    pub bvh_units: Units,
+    /// Also write the leg contours as `contours/NNNNNN.svg`.
+    pub contours_svg: bool,
+}
+
+impl Default for ExportConfig {
+    fn default() -> Self {
+        Self {
+            formats: Format::ALL.to_vec(),
+            name: "walk".into(),
+            bvh_units: Units::Cm,
+            contours_svg: true,
+        }
+    }
+}
+
+/// A failed export.
+#[derive(Debug, Error)]
+pub enum ExportError {
+    /// BVH writer.
+    #[error("BVH export: {0}")]
+    Bvh(#[from] bvh::BvhError),
+    /// glTF writer.
+    #[error("glTF export: {0}")]
+    Gltf(#[from] gltf::GltfError),
+    /// USD writer.
+    #[error("USD export: {0}")]
+    Usd(#[from] usd::UsdError),
+    /// Camera file.
+    #[error("camera export: {0}")]
+    Camera(#[from] crate::exporters::CameraError),
+    /// Writing files.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A plain I/O error while writing a staged file.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
+    move |source| ExportError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>, ExportError> {
+    Ok(std::io::BufWriter::new(
+        std::fs::File::create(path).map_err(io_err(path))?,
+    ))
+}
+
+/// Writes the exports of `rig` (made from `capture`) into `dir`. Returns the files written.
+///
+/// # Errors
+/// A writer's error, or an output error (existing files without `overwrite`, an unwritable folder).
+pub fn write_all(
+    dir: &Path,
+    rig: &Rig,
+    capture: &Capture,
+    cfg: &ExportConfig,
+    overwrite: Overwrite,
+) -> Result<Vec<PathBuf>, ExportError> {
+    let staged = StagedFiles::new(dir, overwrite)?;
+    let out = staged.path();
+    let name = &cfg.name;
+    let contiguous = rig.motion.to_contiguous();
+    for format in &cfg.formats {
+        match format {
+            Format::Bvh => {
+                let units = match cfg.bvh_units {
+                    Units::M => BvhUnits::Metres,
+                    Units::Cm => BvhUnits::Centimetres,
+                };
+                let path = out.join(format!("{name}.bvh"));
+                let mut w = create(&path)?;
+                bvh::write(&mut w, &rig.skeleton, &contiguous, &BvhOptions { units })?;
+                w.flush().map_err(io_err(&path))?;
+                let csv = out.join(format!("{name}.csv"));
+                std::fs::write(&csv, bvh_csv(rig, &contiguous)).map_err(io_err(&csv))?;
+            }
+            Format::Gltf | Format::Glb => {
+                let ext = if *format == Format::Glb {
+                    "glb"
+                } else {
+                    "gltf"
+                };
+                let path = out.join(format!("{name}.{ext}"));
+                let opts = GltfOptions {
+                    binary: *format == Format::Glb,
+                    ..GltfOptions::default()
+                };
+                gltf::write(&path, &rig.skeleton, &rig.motion, Some(&rig.camera), &opts)?;
+            }
+            Format::Usd => {
+                let path = out.join(format!("{name}.usda"));
+                let mut w = create(&path)?;
+                usd::write(
+                    &mut w,
+                    &rig.skeleton,
+                    &rig.motion,
+                    Some(&rig.camera),
+                    &UsdOptions::default(),
+                )?;
+                w.flush().map_err(io_err(&path))?;
+            }
+        }
+    }
+    let first = rig.motion.frame_indices.first().copied().unwrap_or(0);
+    let camera = out.join("camera.json");
+    let mut w = create(&camera)?;
+    CameraFile::new(rig.camera, first, rig.motion.fps).write(&mut w)?;
+    w.flush().map_err(io_err(&camera))?;
+    let root = out.join(format!("{name}_root_curve.csv"));
+    std::fs::write(&root, root_curve_csv(rig)).map_err(io_err(&root))?;
+    if cfg.contours_svg
+        && capture
+            .per_frame
+            .iter()
+            .any(|f| !f.contours.body.is_empty() || !f.contours.left_leg.front.is_empty())
+    {
+        let dir = out.join("contours");
+        std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        for f in &capture.per_frame {
+            let p = dir.join(format!("{:06}.svg", f.index));
+            std::fs::write(&p, contour_svg(capture, f)).map_err(io_err(&p))?;
+        }
+    }
+    Ok(staged.commit()?)
+}
+
+/// The CSV beside the BVH: one row per BVH frame with its source frame, time, whether it was filled in a
+/// gap, per-joint confidence of the measured joints, and the gait events at that frame.
+fn bvh_csv(rig: &Rig, contiguous: &crate::exporters::Motion) -> String {
+    let joints = rig.skeleton.joints();
+    let measured: Vec<usize> = rig.motion.extras["measured_joints"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|n| n.as_str().and_then(|n| rig.skeleton.find(n)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut s = String::from("bvh_frame,source_frame,time_s,filled");
+    for &j in &measured {
+        let _ = write!(s, ",confidence_{}", joints[j].name);
+    }
+    s.push_str(",events\n");
+    for (k, &index) in contiguous.frame_indices.iter().enumerate() {
+        let filled = !rig.motion.frame_indices.contains(&index);
+        let _ = write!(
+            s,
+            "{k},{index},{:.6},{}",
+            contiguous.time_s(k),
+            u8::from(filled)
+        );
+        let conf = contiguous.frame_confidence(k);
+        for &j in &measured {
+            let c = conf.map_or(0.0, |c| c[j]);
+            let _ = write!(s, ",{c:.3}");
+        }
+        let events: Vec<String> = rig
+            .motion
+            .events
+            .iter()
+            .filter(|e| e.frame_index == index)
+            .map(|e| {
+                format!(
+                    "{}_{}",
+                    match e.side {
+                        Side::Left => "left",
+                        Side::Right => "right",
+                    },
+                    match e.kind {
+                        GaitEventKind::HeelStrike => "heel_strike",
+                        GaitEventKind::ToeOff => "toe_off",
+                    }
+                )
+            })
+            .collect();
+        let _ = writeln!(s, ",{}", events.join(" "));
+    }
+    s
+}
+
+fn root_curve_csv(rig: &Rig) -> String {
+    let mut s = String::from("source_frame,time_s,x_m,y_m,z_m\n");
+    for (k, p) in rig.root_curve_m.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{},{:.6},{:.6},{:.6},{:.6}",
+            rig.motion.frame_indices[k],
+            rig.motion.time_s(k),
+            p.x,
+            p.y,
+            p.z
+        );
+    }
+    s
+}
+
+fn polyline(points: &[Px], colour: &str, closed: bool) -> String {
+    if points.is_empty() {
+        return String::new();
+    }
+    let pts: Vec<String> = points
+        .iter()
+        .map(|p| format!("{:.2},{:.2}", p[0], p[1]))
+        .collect();
+    format!(
+        "  <{} points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>\n",
+        if closed { "polygon" } else { "polyline" },
+        pts.join(" ")
+    )
+}
+
+/// One frame's contours as SVG in source pixel coordinates (left leg blue, right leg red, body green).
+fn contour_svg(capture: &Capture, f: &crate::capture::FrameRecord) -> String {
+    let (w, h) = (capture.source.width, capture.source.height);
+    let c = &f.contours;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n  <title>gaitcap contours, frame {}</title>\n",
+        f.index
+    );
+    s += &polyline(&c.left_leg.front, "#1f6feb", false);
+    s += &polyline(&c.left_leg.back, "#1f6feb", false);
+    s += &polyline(&c.right_leg.front, "#d1242f", false);
+    s += &polyline(&c.right_leg.back, "#d1242f", false);
+    s += &polyline(&c.body, "#1a7f37", true);
+    s += "</svg>\n";
+    s
+}
