@@ -506,5 +506,6 @@ fn add_frame(f: &mut FrameRecord, d: &FrameRecord, scale: f64) {
     *f = combine(f, d, |x, y| x + scale * y);
 }
 
+pub mod fixture;
 #[cfg(test)]
 mod tests;

@@ -1,84 +1,8 @@
 //! Rig tests: the exported skeleton, seen through the exported camera, lands on the capture's 2-D joints.
 
-use glam::DVec2;
-
 use super::*;
-use crate::angles::leg_angles;
-use crate::body::WINTER;
-use crate::capture::{Source, Subject, CAPTURE_FORMAT};
-use crate::model::body2d::{hip_positions, leg_joints};
-use crate::model::normative::NormativeCurves;
 
-/// A capture whose 2-D joints are the forward kinematics of normative angles, as the capture stage makes
-/// them: a walker `height_px` tall moving at `v` px/frame.
-pub(crate) fn fk_capture(direction: i8, frames: usize, skip: &[usize]) -> Capture {
-    let curves = NormativeCurves::embedded();
-    let (height_px, period, v) = (300.0, 27.0, 6.0 * f64::from(direction));
-    let g = LegGeometry::new(&WINTER, height_px);
-    let sep = WINTER.hip_joint_separation() * height_px;
-    let per_frame = (0..frames)
-        .filter(|i| !skip.contains(i))
-        .map(|i| {
-            let t = i as f64;
-            let phase = t / period + 0.1;
-            let pelvis = DVec2::new(
-                200.0 + v * t,
-                250.0 + 3.0 * (2.0 * std::f64::consts::TAU * phase).sin(),
-            );
-            let rot = 5.0 * (std::f64::consts::TAU * phase).cos();
-            let (hl, hr) = hip_positions(pelvis, rot, sep, direction);
-            let mut f = FrameRecord {
-                index: i,
-                pelvis_px: [pelvis.x, pelvis.y],
-                pelvis_rotation_deg: rot,
-                ..Default::default()
-            };
-            for (leg, hip, ph) in [
-                (&mut f.legs.right, hr, phase),
-                (&mut f.legs.left, hl, phase + 0.5),
-            ] {
-                let j = leg_joints(
-                    hip,
-                    curves.hip.mean.sample(ph),
-                    curves.knee.mean.sample(ph),
-                    curves.ankle.mean.sample(ph) + g.ankle_offset_deg,
-                    &g,
-                    direction,
-                );
-                let d = |p: [f64; 2]| DVec2::new(p[0], p[1]);
-                let a = leg_angles(d(j.hip), d(j.knee), d(j.ankle), d(j.toe), direction);
-                *leg = LegRecord {
-                    hip_deg: a.hip_deg,
-                    knee_deg: a.knee_deg,
-                    ankle_deg: a.ankle_deg,
-                    confidence: 0.8,
-                    joints_px: j,
-                };
-            }
-            f
-        })
-        .collect();
-    Capture {
-        format: CAPTURE_FORMAT.into(),
-        version: 1,
-        source: Source {
-            frames,
-            fps: 25.0,
-            width: 720,
-            height: 576,
-        },
-        subject: Subject {
-            direction,
-            height_px,
-            height_m: 1.75,
-            velocity_px_per_frame: v,
-            gait_period_frames: period,
-        },
-        per_frame,
-        heel_strikes: None,
-        extras: serde_json::Value::Null,
-    }
-}
+use super::fixture::normative_capture as fk_capture;
 
 fn px(v: glam::Vec2) -> [f64; 2] {
     [f64::from(v.x), f64::from(v.y)]
