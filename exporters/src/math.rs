@@ -76,14 +76,20 @@ impl EulerZxy {
     }
 }
 
-/// `q` in double precision.
-pub(crate) fn dquat(q: Quat) -> DQuat {
-    DQuat::from_xyzw(q.x as f64, q.y as f64, q.z as f64, q.w as f64)
+/// The `f64` nearest to the shortest decimal form of `v`, so that `0.3f32` becomes `0.3`
+/// rather than `0.30000001192…` and written files carry no `f32` noise.
+pub(crate) fn decimal(v: f32) -> f64 {
+    format!("{v}").parse().unwrap_or(f64::from(v))
 }
 
-/// `v` in double precision.
+/// `q` in double precision (see [`decimal`]).
+pub(crate) fn dquat(q: Quat) -> DQuat {
+    DQuat::from_xyzw(decimal(q.x), decimal(q.y), decimal(q.z), decimal(q.w))
+}
+
+/// `v` in double precision (see [`decimal`]).
 pub(crate) fn dvec3(v: Vec3) -> DVec3 {
-    DVec3::new(v.x as f64, v.y as f64, v.z as f64)
+    DVec3::new(decimal(v.x), decimal(v.y), decimal(v.z))
 }
 
 /// The world rest rotation of every joint (product of the rest rotations from the root down).
@@ -243,6 +249,11 @@ mod tests {
         assert_eq!(short_f32(1.0), "1");
         assert_eq!(short_f32(0.1), "0.1");
         assert_eq!(short_f64(0.25), "0.25");
+        assert_eq!(decimal(0.3), 0.3);
+        assert_eq!(
+            dvec3(Vec3::new(0.1, -2.0, 1e-7)),
+            DVec3::new(0.1, -2.0, 1e-7)
+        );
     }
 
     mod proptests {

@@ -47,7 +47,7 @@ impl BvhUnits {
     }
 }
 
-/// Options for [`write`] and [`read_with`].
+/// Options for [`write()`] and [`read_with`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BvhOptions {
     /// Unit of lengths in the file.

@@ -36,7 +36,7 @@ pub use write::write;
 
 use crate::{CameraError, MotionError};
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct GltfOptions {
     /// Write a single-file binary `.glb` (else `.gltf` JSON with a sibling `.bin`).

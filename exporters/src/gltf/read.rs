@@ -121,18 +121,9 @@ pub fn read(path: impl AsRef<Path>) -> Result<GltfImport, GltfError> {
         .iter()
         .map(|n| node_matrix(n.transform().decomposed()))
         .collect();
-    let world_of = |locals: &dyn Fn(usize) -> DMat4, node: usize| -> DMat4 {
-        let mut m = locals(node);
-        let mut current = parent_of[node];
-        while let Some(p) = current {
-            m = locals(p) * m;
-            current = parent_of[p];
-        }
-        m
-    };
     let rest_world: Vec<(DQuat, DVec3)> = order
         .iter()
-        .map(|&n| rigid(world_of(&|k| rest_local[k], n)))
+        .map(|&n| rigid(world_matrix(&parent_of, |k| rest_local[k], n)))
         .collect();
     let parent_index: Vec<Option<usize>> = order
         .iter()
@@ -166,7 +157,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<GltfImport, GltfError> {
             &skeleton,
             &order,
             &rest_local,
-            &world_of,
+            &parent_of,
         )?,
     };
 
@@ -213,7 +204,7 @@ fn read_motion(
     skeleton: &Skeleton,
     order: &[usize],
     rest_local: &[DMat4],
-    world_of: &dyn Fn(&dyn Fn(usize) -> DMat4, usize) -> DMat4,
+    parent_of: &[Option<usize>],
 ) -> Result<Motion, GltfError> {
     struct Track {
         node: usize,
@@ -339,8 +330,10 @@ fn read_motion(
             );
         }
         let locals = |k: usize| local.get(&k).copied().unwrap_or(rest_local[k]);
-        let world: Vec<(DQuat, DVec3)> =
-            order.iter().map(|&n| rigid(world_of(&locals, n))).collect();
+        let world: Vec<(DQuat, DVec3)> = order
+            .iter()
+            .map(|&n| rigid(world_matrix(parent_of, locals, n)))
+            .collect();
         for (k, joint) in skeleton.joints().iter().enumerate() {
             let rotation = match joint.parent {
                 None => world[k].0,
@@ -382,6 +375,21 @@ fn read_motion(
     }
     motion.validate(skeleton.len())?;
     Ok(motion)
+}
+
+/// World matrix of `node` from the local matrices `locals` of it and its ancestors.
+fn world_matrix(
+    parent_of: &[Option<usize>],
+    locals: impl Fn(usize) -> DMat4,
+    node: usize,
+) -> DMat4 {
+    let mut m = locals(node);
+    let mut current = parent_of[node];
+    while let Some(p) = current {
+        m = locals(p) * m;
+        current = parent_of[p];
+    }
+    m
 }
 
 /// Value of a track at time `t` (clamped to the first/last key).

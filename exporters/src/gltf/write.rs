@@ -104,7 +104,7 @@ struct Layout {
 
 impl Builder {
     fn accessor(&mut self, bytes: &[u8], count: usize, layout: Layout) -> Index<json::Accessor> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -475,7 +475,7 @@ pub(super) fn build(
         extras: to_extras(&metadata)?,
     });
 
-    while b.bin.len() % 4 != 0 {
+    while !b.bin.len().is_multiple_of(4) {
         b.bin.push(0);
     }
     b.root.push(json::Buffer {

@@ -33,7 +33,7 @@ pub use write::write;
 
 use crate::{CameraError, MotionError};
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct UsdOptions {
     /// Name of the SkelRoot prim (sanitised to an identifier) and `defaultPrim`.
