@@ -60,13 +60,9 @@ fn extrema(first: usize, signal: &[f64], maxima: bool, min_gap: f64) -> Vec<f64>
         let lo = i.saturating_sub(half);
         let hi = (i + half).min(s.len() - 1);
         let window_max = s[lo..=hi].iter().copied().fold(f64::MIN, f64::max);
-        // A strict local maximum that is the largest in its window, and not at the window's clipped edge.
-        if s[i] < window_max
-            || s[i] <= s[i - 1]
-            || s[i] < s[i + 1]
-            || i < half
-            || i + half >= s.len()
-        {
+        // A strict local maximum, the largest in its window (clipped to the run), at least two frames from
+        // either end of the run so that a run cut on a slope does not make an extremum.
+        if s[i] < window_max || s[i] <= s[i - 1] || s[i] < s[i + 1] || i < 2 || i + 2 >= s.len() {
             continue;
         }
         let (a, b, c) = (s[i - 1], s[i], s[i + 1]);
@@ -85,7 +81,8 @@ fn extrema(first: usize, signal: &[f64], maxima: bool, min_gap: f64) -> Vec<f64>
 }
 
 /// Heel strikes and toe-offs of both legs, sorted by time. Only runs of consecutive captured frames are
-/// searched; an event needs half a gait period of data on each side to be trusted.
+/// searched, and an event must be the extremum within 0.3 gait periods on either side (as far as the run
+/// goes) and at least two frames inside the run.
 pub fn detect(capture: &Capture) -> Vec<Event> {
     let dir = f64::from(capture.subject.direction.signum());
     let period = capture.subject.gait_period_frames.max(4.0);

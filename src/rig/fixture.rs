@@ -79,4 +79,3 @@ pub fn normative_capture(direction: i8, frames: usize, skip: &[usize]) -> Captur
         extras: serde_json::Value::Null,
     }
 }
-

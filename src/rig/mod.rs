@@ -402,7 +402,7 @@ fn select_frames(capture: &Capture, cfg: &RigConfig) -> Result<Vec<FrameRecord>,
 /// last frame flows into its first.
 fn loop_cycle(capture: &Capture) -> Result<Vec<FrameRecord>, RigError> {
     let period = capture.subject.gait_period_frames;
-    if !(period >= 4.0) {
+    if period.is_nan() || period < 4.0 {
         return Err(RigError::Loop(format!(
             "gait period {period} frames is too short"
         )));
