@@ -167,6 +167,10 @@ pub fn write_all(
                     &UsdOptions::default(),
                 )?;
                 w.flush().map_err(io_err(&path))?;
+                if has_contours(capture) {
+                    let path = out.join(format!("{name}_contours.usda"));
+                    std::fs::write(&path, contours_usda(rig, capture)).map_err(io_err(&path))?;
+                }
             }
         }
     }
@@ -191,6 +195,92 @@ pub fn write_all(
         }
     }
     Ok(staged.commit()?)
+}
+
+fn has_contours(capture: &Capture) -> bool {
+    capture
+        .per_frame
+        .iter()
+        .any(|f| !f.contours.body.is_empty() || !f.contours.left_leg.front.is_empty())
+}
+
+/// The point of the plane `z = z_plane` (world metres) that the rig's orthographic camera shows at pixel `px`.
+fn unproject(camera: &crate::exporters::Camera, px: Px, z_plane: f64) -> glam::DVec3 {
+    let mpp = match camera.projection {
+        crate::exporters::Projection::Orthographic { metres_per_pixel } => metres_per_pixel,
+        crate::exporters::Projection::Pinhole { .. } => {
+            unreachable!("the rig's camera is orthographic")
+        }
+    };
+    let (w, h) = (
+        f64::from(camera.image_width),
+        f64::from(camera.image_height),
+    );
+    let pose = camera.world_from_camera;
+    let rot = pose.rotation.as_dquat();
+    let origin = pose.position.as_dvec3();
+    let on_axis = glam::DVec3::new((px[0] - 0.5 * w) * mpp, -(px[1] - 0.5 * h) * mpp, 0.0);
+    let p = origin + rot * on_axis;
+    let view = rot * glam::DVec3::NEG_Z;
+    // Slide along the viewing direction to the plane.
+    p + view * ((z_plane - p.z) / view.z)
+}
+
+fn usd_points(points: &[glam::DVec3]) -> String {
+    let v: Vec<String> = points
+        .iter()
+        .map(|p| format!("({:.6}, {:.6}, {:.6})", p.x, p.y, p.z))
+        .collect();
+    format!("[{}]", v.join(", "))
+}
+
+/// The contours as animated USD `BasisCurves` (linear, one prim per leg with its front and back curves, and
+/// the body outline), in world metres on the plane of each leg, keyed at the capture's frame indices.
+fn contours_usda(rig: &Rig, capture: &Capture) -> String {
+    let half_hips = 0.5
+        * f64::from(
+            rig.skeleton.joints()[crate::rig::joints::LEG_R].offset_m.z
+                - rig.skeleton.joints()[crate::rig::joints::LEG_L].offset_m.z,
+        );
+    let fps = capture.source.fps;
+    let (first, last) = (
+        capture.per_frame.first().map_or(0, |f| f.index),
+        capture.per_frame.last().map_or(0, |f| f.index),
+    );
+    let mut s = format!(
+        "#usda 1.0\n(\n    defaultPrim = \"Contours\"\n    doc = \"gaitcap leg and body contours, world metres\"\n    endTimeCode = {last}\n    framesPerSecond = {fps}\n    metersPerUnit = 1\n    startTimeCode = {first}\n    timeCodesPerSecond = {fps}\n    upAxis = \"Y\"\n)\n\ndef Xform \"Contours\"\n{{\n"
+    );
+    type Pick = fn(&crate::capture::Contours) -> Vec<&Vec<Px>>;
+    let prims: [(&str, f64, bool, Pick); 3] = [
+        ("left_leg", -half_hips, false, |c| {
+            vec![&c.left_leg.front, &c.left_leg.back]
+        }),
+        ("right_leg", half_hips, false, |c| {
+            vec![&c.right_leg.front, &c.right_leg.back]
+        }),
+        ("body", 0.0, true, |c| vec![&c.body]),
+    ];
+    for (name, z, closed, pick) in prims {
+        let mut counts = String::new();
+        let mut points = String::new();
+        for f in &capture.per_frame {
+            let curves = pick(&f.contours);
+            let c: Vec<String> = curves.iter().map(|c| c.len().to_string()).collect();
+            let pts: Vec<glam::DVec3> = curves
+                .iter()
+                .flat_map(|c| c.iter().map(|p| unproject(&rig.camera, *p, z)))
+                .collect();
+            let _ = writeln!(counts, "            {}: [{}],", f.index, c.join(", "));
+            let _ = writeln!(points, "            {}: {},", f.index, usd_points(&pts));
+        }
+        let _ = write!(
+            s,
+            "    def BasisCurves \"{name}\"\n    {{\n        uniform token type = \"linear\"\n        uniform token wrap = \"{}\"\n        float[] widths = [0.004] (\n            interpolation = \"constant\"\n        )\n        int[] curveVertexCounts.timeSamples = {{\n{counts}        }}\n        point3f[] points.timeSamples = {{\n{points}        }}\n    }}\n",
+            if closed { "periodic" } else { "nonperiodic" }
+        );
+    }
+    s.push_str("}\n");
+    s
 }
 
 /// The CSV beside the BVH: one row per BVH frame with its source frame, time, whether it was filled in a
@@ -261,6 +351,45 @@ fn root_curve_csv(rig: &Rig) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::{build, fixture::normative_capture, RigConfig};
+
+    #[test]
+    fn contour_points_reproject_onto_the_capture_contours() {
+        for dir in [1i8, -1] {
+            let mut cap = normative_capture(dir, 5, &[]);
+            for f in &mut cap.per_frame {
+                let j = f.legs.left.joints_px;
+                f.contours.left_leg.front = vec![j.hip, j.knee, j.ankle];
+                f.contours.body = vec![[10.0, 20.0], [30.0, 20.0], [20.0, 5.0]];
+            }
+            let rig = build(&cap, &RigConfig::default()).unwrap();
+            for f in &cap.per_frame {
+                for p in &f.contours.left_leg.front {
+                    let w = unproject(&rig.camera, *p, -0.07);
+                    assert!((w.z + 0.07).abs() < 1e-9);
+                    let back = rig.camera.project(w.as_vec3());
+                    assert!(
+                        (f64::from(back.x) - p[0]).abs() < 1e-2
+                            && (f64::from(back.y) - p[1]).abs() < 1e-2
+                    );
+                }
+            }
+            let usda = contours_usda(&rig, &cap);
+            assert!(
+                usda.contains("def BasisCurves \"left_leg\"")
+                    && usda.contains("wrap = \"periodic\"")
+            );
+            assert!(
+                usda.contains("4: [3, 0]"),
+                "left leg: 3 front points, no back points at frame 4"
+            );
+        }
+    }
 }
 
 fn polyline(points: &[Px], colour: &str, closed: bool) -> String {
