@@ -353,6 +353,38 @@ fn root_curve_csv(rig: &Rig) -> String {
     s
 }
 
+fn polyline(points: &[Px], colour: &str, closed: bool) -> String {
+    if points.is_empty() {
+        return String::new();
+    }
+    let pts: Vec<String> = points
+        .iter()
+        .map(|p| format!("{:.2},{:.2}", p[0], p[1]))
+        .collect();
+    format!(
+        "  <{} points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>\n",
+        if closed { "polygon" } else { "polyline" },
+        pts.join(" ")
+    )
+}
+
+/// One frame's contours as SVG in source pixel coordinates (left leg blue, right leg red, body green).
+fn contour_svg(capture: &Capture, f: &crate::capture::FrameRecord) -> String {
+    let (w, h) = (capture.source.width, capture.source.height);
+    let c = &f.contours;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n  <title>gaitcap contours, frame {}</title>\n",
+        f.index
+    );
+    s += &polyline(&c.left_leg.front, "#1f6feb", false);
+    s += &polyline(&c.left_leg.back, "#1f6feb", false);
+    s += &polyline(&c.right_leg.front, "#d1242f", false);
+    s += &polyline(&c.right_leg.back, "#d1242f", false);
+    s += &polyline(&c.body, "#1a7f37", true);
+    s += "</svg>\n";
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -390,36 +422,4 @@ mod tests {
             );
         }
     }
-}
-
-fn polyline(points: &[Px], colour: &str, closed: bool) -> String {
-    if points.is_empty() {
-        return String::new();
-    }
-    let pts: Vec<String> = points
-        .iter()
-        .map(|p| format!("{:.2},{:.2}", p[0], p[1]))
-        .collect();
-    format!(
-        "  <{} points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>\n",
-        if closed { "polygon" } else { "polyline" },
-        pts.join(" ")
-    )
-}
-
-/// One frame's contours as SVG in source pixel coordinates (left leg blue, right leg red, body green).
-fn contour_svg(capture: &Capture, f: &crate::capture::FrameRecord) -> String {
-    let (w, h) = (capture.source.width, capture.source.height);
-    let c = &f.contours;
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n  <title>gaitcap contours, frame {}</title>\n",
-        f.index
-    );
-    s += &polyline(&c.left_leg.front, "#1f6feb", false);
-    s += &polyline(&c.left_leg.back, "#1f6feb", false);
-    s += &polyline(&c.right_leg.front, "#d1242f", false);
-    s += &polyline(&c.right_leg.back, "#d1242f", false);
-    s += &polyline(&c.body, "#1a7f37", true);
-    s += "</svg>\n";
-    s
 }
