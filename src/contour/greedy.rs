@@ -73,10 +73,20 @@ pub struct PointContext<'a> {
     pub side: Option<(DVec2, f64)>,
 }
 
+/// Whether a contour's ends join.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Topology {
+    /// An open curve (a leg's front or back edge).
+    Open,
+    /// A closed curve (the upper-body outline): indices wrap.
+    Closed,
+}
+
 /// Runs one greedy iteration over `points` in order, moving each point to its best neighbour position.
 /// `context(i, points)` gives the per-point context. Returns how many points moved.
 pub fn iterate<'a>(
     points: &mut [DVec2],
+    topology: Topology,
     w: &SnakeWeights,
     mut context: impl FnMut(usize, &[DVec2]) -> PointContext<'a>,
 ) -> usize {
@@ -84,11 +94,12 @@ pub fn iterate<'a>(
     if n < 2 {
         return 0;
     }
-    let mean_spacing = points
-        .windows(2)
-        .map(|p| (p[1] - p[0]).length())
+    let closed = topology == Topology::Closed && n >= 3;
+    let segments = if closed { n } else { n - 1 };
+    let mean_spacing = (0..segments)
+        .map(|i| (points[(i + 1) % n] - points[i]).length())
         .sum::<f64>()
-        / (n - 1) as f64;
+        / segments as f64;
     let r = w.radius;
     let side = (2 * r + 1) as usize;
     let mut cand = Vec::with_capacity(side * side);
@@ -103,8 +114,8 @@ pub fn iterate<'a>(
                 cand.push(v + DVec2::new(f64::from(dx), f64::from(dy)));
             }
         }
-        let prev = (i > 0).then(|| points[i - 1]);
-        let next = (i + 1 < n).then(|| points[i + 1]);
+        let prev = (i > 0 || closed).then(|| points[(i + n - 1) % n]);
+        let next = (i + 1 < n || closed).then(|| points[(i + 1) % n]);
         let (mut imin, mut imax) = (f64::MAX, f64::MIN);
         for (k, &p) in cand.iter().enumerate() {
             let cont = match (prev, next) {
@@ -174,7 +185,7 @@ mod tests {
     fn run(points: &mut [DVec2], img: &Plane<f32>, w: &SnakeWeights, occlusion: f64) -> usize {
         let mut total = 0;
         for _ in 0..30 {
-            let moved = iterate(points, w, |_, _| PointContext {
+            let moved = iterate(points, Topology::Open, w, |_, _| PointContext {
                 image: img,
                 image_max: 1.0,
                 temporal: [None, None],
@@ -199,6 +210,37 @@ mod tests {
         assert!(moved > 0);
         for p in &pts {
             assert!((p.x - 30.0).abs() <= 1.0, "{pts:?}");
+        }
+    }
+
+    #[test]
+    fn closed_contour_shrinks_onto_a_ring_of_edges() {
+        // A bright ring of radius 12 around (30, 30); the snake starts on a circle of radius 16.
+        let mut img = Plane::new(60, 60);
+        for y in 0..60 {
+            for x in 0..60 {
+                let r = ((x as f32 - 30.0).powi(2) + (y as f32 - 30.0).powi(2)).sqrt();
+                img.row_mut(y)[x] = (-(r - 12.0).powi(2) / 6.0).exp();
+            }
+        }
+        let mut pts: Vec<DVec2> = (0..16)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 16.0;
+                DVec2::new(30.0 + 16.0 * a.cos(), 30.0 + 16.0 * a.sin())
+            })
+            .collect();
+        for _ in 0..40 {
+            iterate(&mut pts, Topology::Closed, &SnakeWeights::default(), |_, _| PointContext {
+                image: &img,
+                image_max: 1.0,
+                temporal: [None, None],
+                occlusion: 1.0,
+                side: None,
+            });
+        }
+        for p in &pts {
+            let r = (*p - DVec2::new(30.0, 30.0)).length();
+            assert!((r - 12.0).abs() < 1.6, "{r}");
         }
     }
 
@@ -230,7 +272,7 @@ mod tests {
             DVec2::new(27.0, 20.0),
         ];
         let anchor = pts.clone();
-        iterate(&mut pts, &w, |i, _| PointContext {
+        iterate(&mut pts, Topology::Open, &w, |i, _| PointContext {
             image: &img,
             image_max: 1.0,
             temporal: [Some(anchor[i]), Some(anchor[i])],
@@ -246,7 +288,7 @@ mod tests {
             DVec2::new(10.0, 20.0),
         ];
         for _ in 0..10 {
-            iterate(&mut p, &SnakeWeights::default(), |i, _| PointContext {
+            iterate(&mut p, Topology::Open, &SnakeWeights::default(), |i, _| PointContext {
                 image: &flat,
                 image_max: 1.0,
                 temporal: [None, None],
