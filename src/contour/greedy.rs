@@ -230,13 +230,18 @@ mod tests {
             })
             .collect();
         for _ in 0..40 {
-            iterate(&mut pts, Topology::Closed, &SnakeWeights::default(), |_, _| PointContext {
-                image: &img,
-                image_max: 1.0,
-                temporal: [None, None],
-                occlusion: 1.0,
-                side: None,
-            });
+            iterate(
+                &mut pts,
+                Topology::Closed,
+                &SnakeWeights::default(),
+                |_, _| PointContext {
+                    image: &img,
+                    image_max: 1.0,
+                    temporal: [None, None],
+                    occlusion: 1.0,
+                    side: None,
+                },
+            );
         }
         for p in &pts {
             let r = (*p - DVec2::new(30.0, 30.0)).length();
@@ -288,12 +293,14 @@ mod tests {
             DVec2::new(10.0, 20.0),
         ];
         for _ in 0..10 {
-            iterate(&mut p, Topology::Open, &SnakeWeights::default(), |i, _| PointContext {
-                image: &flat,
-                image_max: 1.0,
-                temporal: [None, None],
-                occlusion: 1.0,
-                side: Some((DVec2::new(20.0, 10.0 + 5.0 * i as f64), 6.0)),
+            iterate(&mut p, Topology::Open, &SnakeWeights::default(), |i, _| {
+                PointContext {
+                    image: &flat,
+                    image_max: 1.0,
+                    temporal: [None, None],
+                    occlusion: 1.0,
+                    side: Some((DVec2::new(20.0, 10.0 + 5.0 * i as f64), 6.0)),
+                }
             });
         }
         for q in &p {

@@ -1,4 +1,422 @@
-//! Deformable contours (the paper's "Local Model Deformation", Eqs. 5-9): greedy snakes initialised from the
-//! rigid gait model, with temporal, occlusion and leg-width terms.
+//! Deformable contours (the paper's "Local Model Deformation", Eqs. 5-9) and the re-estimation of the
+//! skeletal motion from them.
+//!
+//! In: the rigid model fit of every frame ([`RigidFrame`], from [`crate::model`]), the leg widths (Eq. 4),
+//! the occlusion model (Fig. 6) and each frame's smoothed moving-edge evidence. Out: [`ContourFrame`]s with
+//! the front and back contour of each leg (hip to ankle), the upper-body outline, and the leg angles measured
+//! from the contours.
+//!
+//! Contours are initialised from the rigid model (Fig. 5b) and adapted by the greedy snake of
+//! [`greedy`] with the temporal term across frames, in the paper's order: one iteration for every frame,
+//! then the next iteration, until fewer than a fraction of the points move or an iteration cap is reached.
+//! The leg angles are then measured from each leg's contour midline (a line fitted to the thigh part and one
+//! to the shank part), and the foot's angle by a local search of the sole and instep lines against the
+//! edges, since the contours end at the ankle (the paper does not model the foot).
 
 pub mod greedy;
+
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
+use crate::angles::{segment_angle_deg, wrap_deg};
+use crate::body::Proportions;
+use crate::model::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
+use crate::model::evidence::FrameEvidence;
+use crate::model::fit::{Leg, LegPose, RigidFrame};
+use crate::model::occlusion::Occlusion;
+
+/// Settings of the contour stage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContourConfig {
+    /// Snake weights for the legs (Eqs. 6, 8).
+    pub leg_weights: SnakeWeights,
+    /// Snake weights for the upper body (Eqs. 6, 7; no leg-width term).
+    pub body_weights: SnakeWeights,
+    /// Contour points per leg side, hip to ankle (METHOD.md 1.6 proposes 10-15 per segment side; 16 spans
+    /// both segments at about 10 px spacing for a 300 px walker).
+    pub points_per_side: usize,
+    /// Points on the upper-body outline.
+    pub body_points: usize,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Stop when fewer than this fraction of all points moved in an iteration (METHOD.md 4: about 2 %).
+    pub converged_fraction: f64,
+    /// Half range of the foot-angle search about the model's angle, degrees.
+    pub foot_search_deg: f64,
+    /// Weight of the prior in the foot search, per degree of departure from the model (in units of edge
+    /// strength): keeps the foot from swinging to clutter when its edges are weak.
+    pub foot_prior_per_deg: f64,
+}
+
+impl Default for ContourConfig {
+    fn default() -> Self {
+        Self {
+            leg_weights: SnakeWeights::default(),
+            body_weights: SnakeWeights {
+                rho: 0.0,
+                ..SnakeWeights::default()
+            },
+            points_per_side: 16,
+            body_points: 24,
+            max_iterations: 40,
+            converged_fraction: 0.02,
+            foot_search_deg: 25.0,
+            foot_prior_per_deg: 0.002,
+        }
+    }
+}
+
+/// Front and back contour of one leg.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LegContour {
+    /// Front (walking-direction side), hip to ankle.
+    pub front: Vec<DVec2>,
+    /// Back, hip to ankle.
+    pub back: Vec<DVec2>,
+}
+
+/// Leg angles measured from the contours of one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeasuredLeg {
+    /// Thigh angle, degrees.
+    pub hip_deg: f64,
+    /// Knee flexion, degrees.
+    pub knee_deg: f64,
+    /// Ankle dorsiflexion (image-plane convention), degrees.
+    pub ankle_deg: f64,
+    /// How much of the leg the image shows, from the occlusion model (1 near leg; the far leg less where
+    /// the legs cross).
+    pub visibility: f64,
+    /// Mean edge evidence under the converged contour, relative to the frame's strongest evidence.
+    pub support: f64,
+}
+
+/// The contours and measurements of one frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContourFrame {
+    /// Frame index.
+    pub index: usize,
+    /// Left leg contour.
+    pub left: LegContour,
+    /// Right leg contour.
+    pub right: LegContour,
+    /// Upper-body outline (closed).
+    pub body: Vec<DVec2>,
+    /// Left leg measured from the contours.
+    pub left_measured: MeasuredLeg,
+    /// Right leg measured from the contours.
+    pub right_measured: MeasuredLeg,
+    /// Snake iterations run.
+    pub iterations: usize,
+}
+
+/// What the contour stage works from.
+pub struct ContourInput<'a> {
+    /// Smoothed edge evidence per frame (same order as `frames`).
+    pub evidence: &'a [FrameEvidence],
+    /// Rigid model pose per frame.
+    pub frames: &'a [RigidFrame],
+    /// Leg widths (Eq. 4).
+    pub widths: LegWidths,
+    /// Occlusion model.
+    pub occlusion: &'a Occlusion,
+    /// The near leg.
+    pub near: Leg,
+    /// Walking direction.
+    pub direction: i8,
+    /// Height in pixels.
+    pub height_px: f64,
+    /// Body proportions.
+    pub proportions: Proportions,
+}
+
+/// An upper-body outline around the torso and head, from Winter's proportions at the pelvis position.
+fn body_outline(pelvis: DVec2, h: f64, p: &Proportions, n: usize) -> Vec<DVec2> {
+    // Torso: a rounded box from hip height to shoulder height, chest depth wide; head: an ellipse of head
+    // height above the chin. Points are spread over the outline by angle about the torso centre.
+    let top = pelvis.y - (p.shoulder_height - p.hip_height) * h;
+    let head_c = DVec2::new(
+        pelvis.x,
+        pelvis.y - (p.chin_height - p.hip_height + 0.5 * p.head_height) * h,
+    );
+    let (hw, hh) = (0.5 * p.chest_width * h, 0.5 * (pelvis.y - top));
+    let torso_c = DVec2::new(pelvis.x, 0.5 * (pelvis.y + top));
+    let head_r = DVec2::new(0.36 * p.head_height * h, 0.5 * p.head_height * h);
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            let (s, c) = a.sin_cos();
+            // Upper half (s < 0 is up in the image) near the top centre belongs to the head.
+            if s < -0.92 {
+                head_c + DVec2::new(head_r.x * c / 0.39, head_r.y * s)
+            } else {
+                torso_c + DVec2::new(hw * c, hh * s)
+            }
+        })
+        .collect()
+}
+
+fn leg_of(f: &RigidFrame, leg: Leg) -> &LegPose {
+    match leg {
+        Leg::Left => &f.left,
+        Leg::Right => &f.right,
+    }
+}
+
+/// Direction of the line best fitting `pts` (principal axis), oriented downwards in the image.
+fn principal_direction(pts: &[DVec2]) -> Option<DVec2> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let c = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let d = *p - c;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let mut d = DVec2::new(angle.cos(), angle.sin());
+    if d.y < 0.0 {
+        d = -d;
+    }
+    Some(d)
+}
+
+/// Runs the snakes over the whole sequence from the rigid model and measures the legs.
+pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame> {
+    let n = cfg.points_per_side;
+    let dir = input.direction;
+    let legs = [Leg::Left, Leg::Right];
+    // Contours per frame: [left front, left back, right front, right back], plus the body.
+    let mut contours: Vec<[Vec<DVec2>; 4]> = input
+        .frames
+        .iter()
+        .map(|f| {
+            let (lf, lb) = leg_outline(&f.left.joints, &input.widths, n, dir);
+            let (rf, rb) = leg_outline(&f.right.joints, &input.widths, n, dir);
+            [lf, lb, rf, rb]
+        })
+        .collect();
+    let mut bodies: Vec<Vec<DVec2>> = input
+        .frames
+        .iter()
+        .map(|f| {
+            body_outline(
+                DVec2::from_array(f.pelvis_px),
+                input.height_px,
+                &input.proportions,
+                cfg.body_points,
+            )
+        })
+        .collect();
+    let total_points = input.frames.len() * (4 * n + cfg.body_points);
+    let mut iterations = 0;
+    let consecutive =
+        |k: usize, j: usize| input.frames[k].index.abs_diff(input.frames[j].index) == 1;
+    for _ in 0..cfg.max_iterations {
+        iterations += 1;
+        let mut moved = 0;
+        // One iteration for every frame, in order (the temporal term uses frame k-1 as already updated).
+        for k in 0..input.frames.len() {
+            let ev = &input.evidence[k];
+            let f = &input.frames[k];
+            for (li, leg) in legs.iter().enumerate() {
+                let far = *leg != input.near;
+                let phase = leg_of(f, *leg).phase;
+                for side in 0..2 {
+                    let ci = 2 * li + side;
+                    let partner = contours[k][2 * li + (1 - side)].clone();
+                    let prev =
+                        (k > 0 && consecutive(k, k - 1)).then(|| contours[k - 1][ci].clone());
+                    let next = (k + 1 < input.frames.len() && consecutive(k, k + 1))
+                        .then(|| contours[k + 1][ci].clone());
+                    let o = offset(ev);
+                    let mut pts: Vec<DVec2> = contours[k][ci].iter().map(|p| *p - o).collect();
+                    moved += iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
+                        let s = i as f64 / (n - 1) as f64;
+                        PointContext {
+                            image: &ev.plane,
+                            image_max: ev.max,
+                            temporal: [
+                                prev.as_ref().map(|p| p[i] - offset(ev)),
+                                next.as_ref().map(|p| p[i] - offset(ev)),
+                            ],
+                            occlusion: if far {
+                                input.occlusion.far_visibility(phase, s, side == 0)
+                            } else {
+                                1.0
+                            },
+                            side: Some((partner[i] - offset(ev), input.widths.at(s))),
+                        }
+                    });
+                    contours[k][ci] = pts.iter().map(|p| *p + o).collect();
+                }
+            }
+            let prev = (k > 0 && consecutive(k, k - 1)).then(|| bodies[k - 1].clone());
+            let next = (k + 1 < input.frames.len() && consecutive(k, k + 1))
+                .then(|| bodies[k + 1].clone());
+            let o = offset(ev);
+            let mut pts: Vec<DVec2> = bodies[k].iter().map(|p| *p - o).collect();
+            moved += iterate(&mut pts, Topology::Closed, &cfg.body_weights, |i, _| {
+                PointContext {
+                    image: &ev.plane,
+                    image_max: ev.max,
+                    temporal: [
+                        prev.as_ref().map(|p| p[i] - offset(ev)),
+                        next.as_ref().map(|p| p[i] - offset(ev)),
+                    ],
+                    occlusion: 1.0,
+                    side: None,
+                }
+            });
+            bodies[k] = pts.iter().map(|p| *p + o).collect();
+        }
+        if (moved as f64) < cfg.converged_fraction * total_points as f64 {
+            break;
+        }
+    }
+    (0..input.frames.len())
+        .into_par_iter()
+        .map(|k| {
+            let f = &input.frames[k];
+            let ev = &input.evidence[k];
+            let measure = |leg: Leg, front: &[DVec2], back: &[DVec2]| {
+                measure_leg(
+                    input,
+                    cfg,
+                    ev,
+                    leg_of(f, leg),
+                    leg != input.near,
+                    front,
+                    back,
+                )
+            };
+            let c = &contours[k];
+            ContourFrame {
+                index: f.index,
+                left_measured: measure(Leg::Left, &c[0], &c[1]),
+                right_measured: measure(Leg::Right, &c[2], &c[3]),
+                left: LegContour {
+                    front: c[0].clone(),
+                    back: c[1].clone(),
+                },
+                right: LegContour {
+                    front: c[2].clone(),
+                    back: c[3].clone(),
+                },
+                body: bodies[k].clone(),
+                iterations,
+            }
+        })
+        .collect()
+}
+
+fn offset(ev: &FrameEvidence) -> DVec2 {
+    DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64)
+}
+
+/// Measures one leg's angles from its converged contours (midline lines of the thigh and the shank) and the
+/// foot's angle by a local search.
+fn measure_leg(
+    input: &ContourInput<'_>,
+    cfg: &ContourConfig,
+    ev: &FrameEvidence,
+    model: &LegPose,
+    far: bool,
+    front: &[DVec2],
+    back: &[DVec2],
+) -> MeasuredLeg {
+    let n = front.len();
+    let dir = input.direction;
+    let mid: Vec<DVec2> = front
+        .iter()
+        .zip(back)
+        .map(|(a, b)| 0.5 * (*a + *b))
+        .collect();
+    let part = |lo: f64, hi: f64| -> Vec<DVec2> {
+        mid.iter()
+            .enumerate()
+            .filter(|(i, _)| {
+                let s = *i as f64 / (n - 1) as f64;
+                s >= lo && s <= hi
+            })
+            .map(|(_, p)| *p)
+            .collect()
+    };
+    // Leave out the ends of each segment, where the joints bulge and the other segment's edges meet.
+    let thigh = principal_direction(&part(0.08, 0.42));
+    let shank = principal_direction(&part(0.58, 0.92));
+    let angle = |d: Option<DVec2>, fallback: f64| {
+        d.map_or(fallback, |d| segment_angle_deg(DVec2::ZERO, d, dir))
+    };
+    let hip_deg = angle(thigh, model.hip_deg);
+    let shank_deg = angle(shank, model.hip_deg - model.knee_deg);
+    let knee_deg = wrap_deg(hip_deg - shank_deg);
+    let g = LegGeometry::new(&input.proportions, input.height_px);
+    let hip = DVec2::from_array(model.joints.hip);
+    // Foot: the sole (heel -> toe) should lie on an edge, and so, less sharply, should the ankle -> toe line
+    // (the top of the shoe runs near it).
+    let foot_score = |ankle_deg: f64| {
+        let j = leg_joints(hip, hip_deg, knee_deg, ankle_deg, &g, dir);
+        let (heel, toe, ankle) = (
+            DVec2::from_array(j.heel),
+            DVec2::from_array(j.toe),
+            DVec2::from_array(j.ankle),
+        );
+        let mut s = 0.0;
+        for k in 0..7 {
+            let u = k as f64 / 6.0;
+            s += f64::from(ev.sample(heel + (toe - heel) * u));
+            s += 0.5 * f64::from(ev.sample(ankle + (toe - ankle) * u));
+        }
+        s / (10.5 * f64::from(ev.max.max(1e-6)))
+            - cfg.foot_prior_per_deg * (ankle_deg - model.ankle_deg).abs()
+    };
+    let mut best = (f64::MIN, model.ankle_deg);
+    let steps = (2.0 * cfg.foot_search_deg) as i32;
+    for k in 0..=steps {
+        let a = model.ankle_deg - cfg.foot_search_deg + f64::from(k);
+        let s = foot_score(a);
+        if s > best.0 {
+            best = (s, a);
+        }
+    }
+    // Refine to a tenth of a degree.
+    for k in -10..=10 {
+        let a = best.1 + 0.1 * f64::from(k);
+        let s = foot_score(a);
+        if s > best.0 {
+            best = (s, a);
+        }
+    }
+    let visibility = if far {
+        (0..n)
+            .map(|i| {
+                let s = i as f64 / (n - 1) as f64;
+                0.5 * (input.occlusion.far_visibility(model.phase, s, true)
+                    + input.occlusion.far_visibility(model.phase, s, false))
+            })
+            .sum::<f64>()
+            / n as f64
+    } else {
+        1.0
+    };
+    let support = front
+        .iter()
+        .chain(back)
+        .map(|p| f64::from(ev.sample(*p)))
+        .sum::<f64>()
+        / (2 * n) as f64
+        / f64::from(ev.max.max(1e-6));
+    MeasuredLeg {
+        hip_deg,
+        knee_deg,
+        ankle_deg: best.1,
+        visibility,
+        support,
+    }
+}
