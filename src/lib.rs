@@ -19,6 +19,7 @@ pub mod io;
 pub mod model;
 pub mod output;
 pub mod plane;
+pub mod report;
 pub mod rig;
 
 pub use gaitcap_exporters as exporters;

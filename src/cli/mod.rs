@@ -28,6 +28,8 @@ enum Command {
     Eval(commands::eval::Args),
     /// Export a capture as BVH, glTF/GLB and USD skeletons, with the camera and contours
     Export(commands::export::Args),
+    /// Draw a capture's contours, skeleton and angles over its source frames (PNGs, optional mp4)
+    Overlay(commands::overlay::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -51,6 +53,7 @@ where
         Command::Info(a) => commands::info::run(&a),
         Command::Eval(a) => commands::eval::run(&a),
         Command::Export(a) => commands::export::run(&a),
+        Command::Overlay(a) => commands::overlay::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

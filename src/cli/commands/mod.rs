@@ -3,3 +3,4 @@
 pub mod eval;
 pub mod export;
 pub mod info;
+pub mod overlay;
