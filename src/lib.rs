@@ -15,5 +15,6 @@ pub mod io;
 pub mod model;
 pub mod output;
 pub mod plane;
+pub mod synth;
 
 pub use gaitcap_exporters as exporters;

@@ -24,6 +24,8 @@ struct Cli {
 enum Command {
     /// Show the size, frame rate and length of a frame folder or video
     Info(commands::info::Args),
+    /// Render a synthetic side-on walker with ground truth (frames, masks, truth.json)
+    Synth(commands::synth::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -45,6 +47,7 @@ where
     };
     let result = match cli.command {
         Command::Info(a) => commands::info::run(&a),
+        Command::Synth(a) => commands::synth::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
