@@ -21,5 +21,6 @@ pub mod output;
 pub mod plane;
 pub mod report;
 pub mod rig;
+pub mod synth;
 
 pub use gaitcap_exporters as exporters;

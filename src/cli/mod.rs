@@ -30,6 +30,8 @@ enum Command {
     Export(commands::export::Args),
     /// Draw a capture's contours, skeleton and angles over its source frames (PNGs, optional mp4)
     Overlay(commands::overlay::Args),
+    /// Render a synthetic side-on walker with ground truth (frames, masks, truth.json)
+    Synth(commands::synth::Args),
 }
 
 /// Runs the command line with `args` (program name first) and returns the process exit code.
@@ -54,6 +56,7 @@ where
         Command::Eval(a) => commands::eval::run(&a),
         Command::Export(a) => commands::export::run(&a),
         Command::Overlay(a) => commands::overlay::run(&a),
+        Command::Synth(a) => commands::synth::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,3 +4,4 @@ pub mod eval;
 pub mod export;
 pub mod info;
 pub mod overlay;
+pub mod synth;
