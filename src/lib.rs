@@ -11,9 +11,13 @@ pub mod angles;
 pub mod body;
 pub mod capture;
 pub mod cli;
+pub mod global;
 pub mod io;
 pub mod model;
 pub mod output;
 pub mod plane;
+pub mod preprocess;
+#[cfg(test)]
+mod test_walker;
 
 pub use gaitcap_exporters as exporters;

@@ -1,0 +1,1265 @@
+//! Global motion: velocity, direction, size, position, body ellipses, gait period and phase, and the vertical
+//! oscillation of the walker (Wagg & Nixon 2004, "Global Motion and Shape Extraction" and the gait-period part of
+//! "Global Articulated Motion Extraction"; Eqs. 1 and 3, Figs. 2 and 3).
+//!
+//! **In:** [`MotionEdges`] (moving-edge images `E_t`) and a [`GlobalConfig`]. **Out:** [`GlobalMotion`].
+//!
+//! **Steps.**
+//! 1. *Velocity candidates* (`velocity.rs`): a coarse velocity spectrum from band projections of `E_t`
+//!    (cross-correlation of frames `lag` apart, all shifts by FFT), over both directions and every speed from
+//!    [`GlobalConfig::min_speed_heights_per_s`] of the smallest walker to
+//!    [`GlobalConfig::max_speed_heights_per_s`] of one as tall as the frame.
+//! 2. *Eq. 1 per candidate*, `dy_t = 0`: golden-section refinement of `u` on the sharpness `Σ A_u²` of the
+//!    accumulation of downsampled edge maps; then the walker's box and height in `A_u`, and the correlation of
+//!    `A_u` with a shape template built from Winter's proportions scaled to that height (`shape.rs`). The
+//!    candidate with the best template correlation (and a plausible speed for its size) is the walker, so a
+//!    brighter object at another speed is not picked.
+//! 3. *Tracking*: the head-and-torso part of the full-resolution `A_u` is matched in every frame (sub-pixel x
+//!    and y); a robust line through the x positions gives the final velocity, and the walker's box gives the
+//!    frames where it is fully in view.
+//! 4. *Period and phase* (`period.rs`, Fig. 3): the outer-leg-region edge fraction over the in-view frames has
+//!    the step period; stride = 2 steps. Its maxima mark heel strike + 5 % of the stride (`METHOD.md` §1.3).
+//! 5. *Eq. 3*: `dy_t = A_y sin(2(ωt + φ_h) + ψ)` (y down), amplitude and offset fitted to the tracked torso
+//!    heights when that fit is plausible, else the paper's `ψ = π/4` (i.e. `+π/8` inside the `sin 2(·)`) and
+//!    `A_y = 0.013 H`; then a second accumulation with `dy_t`, from which the height and the head and torso
+//!    ellipses (Fig. 2e) are taken.
+//!
+//! **Conventions.** Velocities are image velocities `u = dx/dt` (px/frame, + towards +x); the paper's `v` in
+//! Eq. 1 is `−u`. `dy` is the downward displacement of the torso from its mean, px. The heel strike found is
+//! of one leg or the other: the left/right (half-cycle) ambiguity is left to the gait model.
+//!
+//! **Deviations.** The coarse velocity search uses two-frame accumulations (the lag spectrum) instead of a
+//! dense scan of Eq. 1, so its cost is independent of the velocity range; the full Eq. 1 is then evaluated
+//! only near the candidates. The paper gives no search range, thresholds or template details; those here are
+//! `METHOD.md` proposals, documented on each field.
+
+mod accumulate;
+mod period;
+mod shape;
+mod velocity;
+
+use std::f64::consts::{PI, TAU};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub use accumulate::{accumulate, downsample, energy, Shifted};
+pub use period::{step_period, PeriodIssue, StepPeriod};
+pub use shape::{
+    fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
+    Ellipse,
+};
+pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
+
+use crate::body::{Proportions, WINTER};
+use crate::capture::Px;
+use crate::plane::Plane;
+use crate::preprocess::{MotionEdges, Throughput};
+
+/// Where the outer-leg-region signal is measured, in units of the walker's height H.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LegRegion {
+    /// Top of the region above the floor (default 0.285 H, Winter's knee height: the shanks and feet spread
+    /// most between steps, the thighs overlap near the hips).
+    pub top: f64,
+    /// Inner half-width about the body axis (default 0.08 H, a little more than the shank depth 0.068 H).
+    pub inner: f64,
+    /// Outer half-width (default 0.45 H: half a stride of about 0.8 H plus a foot of 0.15 H).
+    pub outer: f64,
+}
+
+impl Default for LegRegion {
+    fn default() -> Self {
+        Self {
+            top: WINTER.knee_height,
+            inner: 0.08,
+            outer: 0.45,
+        }
+    }
+}
+
+/// Settings of the global-motion stage. Sizes are in walker heights, times in seconds only where the gait
+/// period is not known yet, so the defaults hold at any resolution and frame rate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GlobalConfig {
+    /// Slowest walking speed searched, statures per second (default 0.25; walking is 0.8-1.9 m/s at 1.5-1.95
+    /// m stature, 0.41-1.27 H/s, `METHOD.md` §1.2/§3.3, widened for slow gait).
+    pub min_speed_heights_per_s: f64,
+    /// Fastest speed, statures per second (default 2.0, fast walking and jogging).
+    pub max_speed_heights_per_s: f64,
+    /// Smallest walker searched, as a fraction of the frame height (default 0.1); with the slowest speed it
+    /// sets the slowest image speed looked for.
+    pub min_height_fraction: f64,
+    /// Frame height, px, of the coarse edge maps (default 144: 4x downsampling at 576 lines, 2x at 240, 8x at
+    /// 1080). The coarse factor is the frame height over this, rounded, at least 1.
+    pub coarse_height_px: usize,
+    /// Horizontal bands of the coarse velocity spectrum (default 32: a walker of 0.1 frame heights still
+    /// spans 3 bands).
+    pub coarse_bands: usize,
+    /// Frame lag of the coarse velocity spectrum, seconds (default 0.2 s: long enough for a slow walker to
+    /// move a few coarse columns, short enough that the torso looks the same).
+    pub lag_s: f64,
+    /// Largest number of velocity candidates examined with Eq. 1 (default 6).
+    pub max_candidates: usize,
+    /// Candidates weaker than this fraction of the strongest spectrum peak are ignored (default 0.02: a
+    /// distractor with 50 times the walker's edge energy still leaves the walker a candidate).
+    pub candidate_min_ratio: f64,
+    /// Grid points refining each candidate over ±2 coarse velocity bins (default 9, half a bin apart: the
+    /// true peak of a candidate up to 2 bins off is bracketed; a best point at either end of the grid means no
+    /// interior maximum, and the candidate is dropped).
+    pub refine_grid: usize,
+    /// Golden-section steps after the grid, between the best grid point's neighbours (default 10: the
+    /// bracket of one bin shrinks by 0.618^10 ≈ 1/120).
+    pub refine_iterations: usize,
+    /// Smallest template correlation (NCC) for a candidate to be taken as a walker (default 0.25; a walker's
+    /// accumulation scores 0.4-0.8, a box or smear under 0.2).
+    pub min_template_ncc: f64,
+    /// Tracking search reach either side of the predicted position, walker heights (default 0.03).
+    pub track_reach: f64,
+    /// Plausible step (half-stride) period range, seconds (default 0.35-0.8 s: cadence 75-170 steps/min,
+    /// `METHOD.md` §1.3's 0.4-0.75 s widened).
+    pub step_period_s: (f64, f64),
+    /// Lowest periodicity (normalised autocorrelation at the step lag) accepted as a gait (default 0.1);
+    /// below 0.3 a warning is given.
+    pub min_periodicity: f64,
+    /// Delay of the outer-leg-signal maximum after heel strike, fraction of the stride (default 0.05,
+    /// `METHOD.md` §1.3: the legs are furthest apart just after heel strike).
+    pub peak_after_heel_strike: f64,
+    /// Outer-leg region of Fig. 3.
+    pub leg_region: LegRegion,
+    /// Eq. 3 amplitude when it is not fitted, walker heights (default 0.013 H, 2.2 cm at 1.7 m; `METHOD.md`
+    /// §1.4 from Winter's Table A.1).
+    pub dy_amplitude: f64,
+    /// Fit Eq. 3's amplitude and phase offset to the tracked torso (default true); when false, or when the
+    /// fit is implausible, the paper's offset and [`Self::dy_amplitude`] are used.
+    pub fit_dy: bool,
+    /// Body proportions for the templates (default Winter's).
+    pub proportions: Proportions,
+}
+
+impl Default for GlobalConfig {
+    fn default() -> Self {
+        Self {
+            min_speed_heights_per_s: 0.25,
+            max_speed_heights_per_s: 2.0,
+            min_height_fraction: 0.1,
+            coarse_height_px: 144,
+            coarse_bands: 32,
+            lag_s: 0.2,
+            max_candidates: 6,
+            candidate_min_ratio: 0.02,
+            refine_grid: 9,
+            refine_iterations: 10,
+            min_template_ncc: 0.25,
+            track_reach: 0.03,
+            step_period_s: (0.35, 0.8),
+            min_periodicity: 0.1,
+            peak_after_heel_strike: 0.05,
+            leg_region: LegRegion::default(),
+            dy_amplitude: 0.013,
+            fit_dy: true,
+            proportions: WINTER,
+        }
+    }
+}
+
+/// What became of a velocity candidate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateStatus {
+    /// Measured and scored.
+    Scored,
+    /// The accumulation sharpness had no maximum inside its bracket (a sidelobe or slope of another peak).
+    NoInteriorPeak,
+    /// It refined to the velocity of a stronger candidate.
+    Duplicate,
+}
+
+/// One examined velocity candidate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VelocityCandidate {
+    /// Outcome.
+    pub status: CandidateStatus,
+    /// Refined velocity, px/frame.
+    pub velocity_px_per_frame: f64,
+    /// Coarse spectrum peak, relative to the strongest (1 = strongest).
+    pub relative_strength: f64,
+    /// Shape-template correlation (NCC) of its accumulation.
+    pub template_ncc: f64,
+    /// Height of its box in the accumulation, px.
+    pub height_px: f64,
+    /// Its speed in statures per second lies in the configured range.
+    pub plausible_speed: bool,
+    /// This candidate was taken as the walker.
+    pub chosen: bool,
+}
+
+/// Vertical oscillation, Eq. 3: `dy_t = amplitude_px · sin(2(ωt + φ_h) + offset_rad)` (y down).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VerticalOscillation {
+    /// `A_y`, px.
+    pub amplitude_px: f64,
+    /// `ψ`, rad (the paper's value is `π/4`, from `+π/8` inside `sin 2(·)`).
+    pub offset_rad: f64,
+    /// Fitted to the tracked torso (true) or the default model (false).
+    pub fitted: bool,
+}
+
+/// Gait period and phase.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GaitPhase {
+    /// Stride (gait cycle) period, frames: twice the step period.
+    pub period_frames: f64,
+    /// Step period (half a stride), frames: the period of the outer-leg signal.
+    pub step_period_frames: f64,
+    /// Time (frames) of the first heel strike at or after the first in-view frame. Which leg strikes there is
+    /// not known (half-cycle ambiguity, settled by the gait model); the next one, a step later, is the other
+    /// leg's.
+    pub heel_strike_frame: f64,
+    /// All heel strikes inside the sequence, frames, alternating legs (which leg first is unknown).
+    pub heel_strikes_frames: Vec<f64>,
+    /// Starting phase `φ_h` of Eqs. 2-3, rad, with `ωt + φ_h = 0` at `heel_strike_frame`; the other leg's is
+    /// `φ_h + π`.
+    pub phase_rad: f64,
+    /// Normalised autocorrelation of the outer-leg signal at the step lag (1 = perfectly periodic).
+    pub periodicity: f64,
+}
+
+/// Head and torso ellipses in the second (oscillation-corrected) accumulation, i.e. at `reference_frame`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyEllipses {
+    /// Head.
+    pub head: Ellipse,
+    /// Torso (shoulders to hips).
+    pub torso: Ellipse,
+}
+
+/// The walker in one frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GlobalFrame {
+    /// Frame index.
+    pub index: usize,
+    /// Pelvis (hip centre) estimate: body axis x, Winter's hip height 0.53 H above the floor plus `dy`.
+    pub pelvis_px: Px,
+    /// Bounding box `[x0, y0, x1, y1]` of the averaged body (legs at full spread) in this frame.
+    pub bbox_px: [f64; 4],
+    /// Vertical oscillation (Eq. 3), px, down positive.
+    pub dy_px: f64,
+    /// The bounding box lies inside the frame.
+    pub in_view: bool,
+    /// Tracked head-and-torso x offset from the constant-velocity line, px, when the frame was tracked.
+    pub track_residual_px: Option<f64>,
+}
+
+/// Diagnostics of the estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GlobalQuality {
+    /// Every velocity candidate examined, strongest spectrum peak first.
+    pub candidates: Vec<VelocityCandidate>,
+    /// Template NCC of the chosen walker.
+    pub template_ncc: f64,
+    /// Frames used in the velocity line fit.
+    pub tracked_frames: usize,
+    /// RMS residual of the velocity line fit, px.
+    pub track_rms_px: f64,
+    /// Downsampling factor of the coarse search.
+    pub coarse_factor: usize,
+}
+
+/// Something to know about the result that did not stop it.
+#[derive(Clone, Debug, PartialEq, Error, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum GlobalWarning {
+    /// The walker is fully in view in only part of the sequence.
+    #[error("the walker is fully in view only in frames {first}..={last} of 0..{frames}; the other frames are partial or empty")]
+    PartlyInView {
+        /// First in-view frame.
+        first: usize,
+        /// Last in-view frame.
+        last: usize,
+        /// Frames in the sequence.
+        frames: usize,
+    },
+    /// A stronger motion at another velocity did not look like a walker.
+    #[error("a stronger motion at {velocity_px_per_frame:.2} px/frame ({relative_strength:.1}x the walker's) was rejected: template correlation {template_ncc:.2}")]
+    DistractorRejected {
+        /// Its velocity.
+        velocity_px_per_frame: f64,
+        /// Its spectrum strength over the walker's.
+        relative_strength: f64,
+        /// Its template correlation.
+        template_ncc: f64,
+    },
+    /// The gait signal is only weakly periodic.
+    #[error("weak gait periodicity {periodicity:.2} (below 0.3): the period may be off")]
+    WeakPeriodicity {
+        /// Autocorrelation at the step lag.
+        periodicity: f64,
+    },
+    /// Eq. 3 was not fitted; the default model was used.
+    #[error("vertical oscillation not fitted ({reason}); using A_y = {amplitude_px:.2} px and the paper's phase")]
+    DefaultOscillation {
+        /// Why.
+        reason: String,
+        /// Amplitude used, px.
+        amplitude_px: f64,
+    },
+    /// Few frames could be tracked, so the velocity rests on the accumulation alone.
+    #[error("only {tracked} of {frames} frames could be tracked; velocity from the accumulation sharpness")]
+    FewTrackedFrames {
+        /// Frames tracked.
+        tracked: usize,
+        /// Frames in the sequence.
+        frames: usize,
+    },
+}
+
+/// The walker's global motion (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GlobalMotion {
+    /// Frames in the sequence.
+    pub frames: usize,
+    /// Frames per second.
+    pub fps: f64,
+    /// +1 when walking towards +x (left to right), -1 otherwise.
+    pub direction: i8,
+    /// Image velocity, px/frame, signed (+ towards +x).
+    pub velocity_px_per_frame: f64,
+    /// Stature in the image, px (top of head to floor).
+    pub height_px: f64,
+    /// Floor (bottom of the feet) y, px.
+    pub floor_y_px: f64,
+    /// Frame the accumulations are aligned to (the middle of the walker's time in view).
+    pub reference_frame: f64,
+    /// Pelvis at frame 0 (extrapolated if the walker is not yet in view).
+    pub start_px: Px,
+    /// Pelvis at `reference_frame`.
+    pub mid_px: Px,
+    /// Gait period and heel-strike timing.
+    pub gait: GaitPhase,
+    /// Vertical oscillation model (Eq. 3).
+    pub oscillation: VerticalOscillation,
+    /// Head and torso ellipses at `reference_frame`.
+    pub body: BodyEllipses,
+    /// First and last frame of the longest run in which the walker is fully in view.
+    pub in_view: (usize, usize),
+    /// Per-frame position, box and oscillation, every frame, ascending.
+    pub per_frame: Vec<GlobalFrame>,
+    /// Diagnostics.
+    pub quality: GlobalQuality,
+    /// Warnings.
+    pub warnings: Vec<GlobalWarning>,
+}
+
+impl GlobalMotion {
+    /// Frames in which the walker is fully in view.
+    pub fn frames_in_view(&self) -> impl Iterator<Item = usize> + '_ {
+        self.per_frame.iter().filter(|f| f.in_view).map(|f| f.index)
+    }
+}
+
+/// Why no global motion could be estimated.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum GlobalError {
+    /// No frames.
+    #[error("no frames")]
+    Empty,
+    /// A frame rate that is not positive.
+    #[error("invalid frame rate {0}: it must be a positive number of frames per second")]
+    BadFps(f64),
+    /// A setting out of range.
+    #[error("invalid global-motion setting `{name}` = {value}: {reason}")]
+    BadConfig {
+        /// Field.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// What is allowed.
+        reason: &'static str,
+    },
+    /// Too few frames for any motion estimate.
+    #[error("{frames} frames is too short: the velocity search needs at least {needed} (the lag of {lag} frames plus 2)")]
+    TooFewFrames {
+        /// Frames given.
+        frames: usize,
+        /// Frames needed.
+        needed: usize,
+        /// Lag used.
+        lag: usize,
+    },
+    /// (Almost) no moving edges.
+    #[error("no moving walker: the strongest frame has {max_frame_energy} units of moving-edge strength, below {min_energy} (a 2-grey-level edge one frame height long)")]
+    NoMotion {
+        /// Largest per-frame sum of `E_t`.
+        max_frame_energy: u64,
+        /// Threshold.
+        min_energy: u64,
+    },
+    /// Motion, but nothing that looks like a walker.
+    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame), below {min_ncc:.2} or at an implausible speed for its size")]
+    NoWalker {
+        /// Candidates examined.
+        candidates: usize,
+        /// Best template NCC.
+        best_ncc: f64,
+        /// Its velocity.
+        best_velocity: f64,
+        /// Threshold.
+        min_ncc: f64,
+    },
+    /// The walker is never fully in view.
+    #[error("the walker (at {velocity:.2} px/frame, {height_px:.0} px tall) is never fully in view in the {frames} frames")]
+    NeverInView {
+        /// Velocity.
+        velocity: f64,
+        /// Height.
+        height_px: f64,
+        /// Frames.
+        frames: usize,
+    },
+    /// Too few in-view frames to measure the gait period.
+    #[error("the walker is fully in view for only {in_view} frames ({first}..={last}); measuring the gait period needs at least {needed} (two of the shortest steps, {min_step_s} s each, at {fps} fps)")]
+    TooFewInView {
+        /// In-view frames.
+        in_view: usize,
+        /// First.
+        first: usize,
+        /// Last.
+        last: usize,
+        /// Needed.
+        needed: usize,
+        /// Shortest step, s.
+        min_step_s: f64,
+        /// Frame rate.
+        fps: f64,
+    },
+    /// No gait periodicity.
+    #[error("no gait period: the outer-leg signal over frames {first}..={last} has periodicity {periodicity:.2} (need {min:.2}) for steps of {min_step:.1}-{max_step:.1} frames")]
+    NoPeriod {
+        /// First frame.
+        first: usize,
+        /// Last frame.
+        last: usize,
+        /// Best autocorrelation.
+        periodicity: f64,
+        /// Threshold.
+        min: f64,
+        /// Step range, frames.
+        min_step: f64,
+        /// Step range, frames.
+        max_step: f64,
+    },
+    /// In view for less than one gait cycle.
+    #[error("the walker is fully in view for {in_view} frames, less than one gait cycle of {period:.1} frames")]
+    ShorterThanCycle {
+        /// In-view frames.
+        in_view: usize,
+        /// Gait period, frames.
+        period: f64,
+    },
+}
+
+fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
+    let positive = [
+        ("min_speed_heights_per_s", c.min_speed_heights_per_s),
+        ("max_speed_heights_per_s", c.max_speed_heights_per_s),
+        ("min_height_fraction", c.min_height_fraction),
+        ("lag_s", c.lag_s),
+        ("track_reach", c.track_reach),
+        ("step_period_s.0", c.step_period_s.0),
+        ("step_period_s.1", c.step_period_s.1),
+        ("leg_region.outer", c.leg_region.outer),
+    ];
+    for (name, value) in positive {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(GlobalError::BadConfig {
+                name,
+                value,
+                reason: "it must be a positive number",
+            });
+        }
+    }
+    if c.max_speed_heights_per_s <= c.min_speed_heights_per_s {
+        return Err(GlobalError::BadConfig {
+            name: "max_speed_heights_per_s",
+            value: c.max_speed_heights_per_s,
+            reason: "it must exceed min_speed_heights_per_s",
+        });
+    }
+    if c.step_period_s.1 <= c.step_period_s.0 {
+        return Err(GlobalError::BadConfig {
+            name: "step_period_s.1",
+            value: c.step_period_s.1,
+            reason: "it must exceed step_period_s.0",
+        });
+    }
+    if c.coarse_height_px == 0 || c.coarse_bands == 0 || c.max_candidates == 0 {
+        return Err(GlobalError::BadConfig {
+            name: "coarse_height_px/coarse_bands/max_candidates",
+            value: 0.0,
+            reason: "they must be at least 1",
+        });
+    }
+    Ok(())
+}
+
+/// Per-frame x shifts `a + u (t − t_ref)` and y shifts, as accumulation items.
+fn shifted<'a, T>(
+    frames: &'a [Plane<T>],
+    u: f64,
+    a: f64,
+    t_ref: f64,
+    scale: f64,
+    dy: Option<&[f64]>,
+) -> Vec<Shifted<'a, T>> {
+    frames
+        .iter()
+        .enumerate()
+        .map(|(t, plane)| Shifted {
+            plane,
+            dx: ((a + u * (t as f64 - t_ref)) / scale) as f32,
+            dy: dy.map_or(0.0, |d| (d[t] / scale) as f32),
+        })
+        .collect()
+}
+
+fn scaled(mut p: Plane<f32>, by: f32) -> Plane<f32> {
+    p.as_mut_slice().iter_mut().for_each(|v| *v *= by);
+    p
+}
+
+/// Result of tracking the head-and-torso template in one frame.
+#[derive(Clone, Copy, Debug)]
+struct Track {
+    t: usize,
+    x: f64,
+    y: f64,
+    ncc: f64,
+}
+
+/// Sum of `template · E_t` with the template's top-left at `(ox, oy)` of the frame (caller keeps it inside).
+fn correlate(template: &Plane<f32>, frame: &Plane<u8>, ox: usize, oy: usize) -> f64 {
+    let tw = template.width();
+    template
+        .rows()
+        .enumerate()
+        .map(|(ty, trow)| {
+            let frow = &frame.row(oy + ty)[ox..ox + tw];
+            trow.iter()
+                .zip(frow)
+                .map(|(&a, &b)| a * f32::from(b))
+                .sum::<f32>() as f64
+        })
+        .sum()
+}
+
+fn parabolic(a: f64, b: f64, c: f64) -> f64 {
+    let d = a - 2.0 * b + c;
+    if d < 0.0 {
+        (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
+}
+
+/// Tracks the template (region `x0, y0` of the reference accumulation) in every frame around the predicted
+/// shift `u (t − t_ref)`.
+fn track(
+    frames: &[Plane<u8>],
+    template: &Plane<f32>,
+    (x0, y0): (usize, usize),
+    u: f64,
+    t_ref: f64,
+    reach: (usize, usize),
+) -> Vec<Track> {
+    let (w, h) = (frames[0].width() as isize, frames[0].height() as isize);
+    let (tw, th) = (template.width() as isize, template.height() as isize);
+    let tnorm = template
+        .as_slice()
+        .iter()
+        .map(|&v| f64::from(v) * f64::from(v))
+        .sum::<f64>()
+        .sqrt();
+    frames
+        .par_iter()
+        .enumerate()
+        .filter_map(|(t, frame)| {
+            let p = (u * (t as f64 - t_ref)).round() as isize;
+            let (rx, ry) = (reach.0 as isize, reach.1 as isize);
+            let xa = x0 as isize + p - rx - 1;
+            let xb = x0 as isize + p + rx + 1 + tw;
+            let ya = y0 as isize - ry - 1;
+            let yb = y0 as isize + ry + 1 + th;
+            if xa < 0 || ya < 0 || xb > w || yb > h {
+                return None;
+            }
+            let at = |dx: isize, dy: isize| {
+                correlate(
+                    template,
+                    frame,
+                    (x0 as isize + p + dx) as usize,
+                    (y0 as isize + dy) as usize,
+                )
+            };
+            let xs: Vec<f64> = (-rx - 1..=rx + 1).map(|d| at(d, 0)).collect();
+            let bi = (1..xs.len() - 1).max_by(|&a, &b| xs[a].total_cmp(&xs[b]))?;
+            let bx = bi as isize - rx - 1;
+            let ys: Vec<f64> = (-ry - 1..=ry + 1).map(|d| at(bx, d)).collect();
+            let bj = (1..ys.len() - 1).max_by(|&a, &b| ys[a].total_cmp(&ys[b]))?;
+            let by = bj as isize - ry - 1;
+            let fx = parabolic(xs[bi - 1], xs[bi], xs[bi + 1]);
+            let fy = parabolic(ys[bj - 1], ys[bj], ys[bj + 1]);
+            let (ox, oy) = ((x0 as isize + p + bx) as usize, (y0 as isize + by) as usize);
+            let enorm = (0..template.height())
+                .map(|ty| {
+                    frame.row(oy + ty)[ox..ox + template.width()]
+                        .iter()
+                        .map(|&v| f64::from(v) * f64::from(v))
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+                .sqrt();
+            let ncc = if enorm > 0.0 && tnorm > 0.0 {
+                ys[bj] / (enorm * tnorm)
+            } else {
+                0.0
+            };
+            Some(Track {
+                t,
+                x: (p + bx) as f64 + fx,
+                y: by as f64 + fy,
+                ncc,
+            })
+        })
+        .collect()
+}
+
+/// Least-squares line `x = a + u (t − t_ref)` with two rounds of rejecting residuals over 3 MADs (at least
+/// 0.5 px). Returns `(a, u, used, rms)`.
+fn robust_line(tracks: &[Track], t_ref: f64) -> Option<(f64, f64, Vec<bool>, f64)> {
+    let mut used: Vec<bool> = vec![true; tracks.len()];
+    let mut fit = None;
+    for _ in 0..3 {
+        let pts: Vec<(f64, f64)> = tracks
+            .iter()
+            .zip(&used)
+            .filter(|(_, &u)| u)
+            .map(|(tr, _)| (tr.t as f64 - t_ref, tr.x))
+            .collect();
+        if pts.len() < 5 {
+            return fit;
+        }
+        let n = pts.len() as f64;
+        let mt = pts.iter().map(|p| p.0).sum::<f64>() / n;
+        let mx = pts.iter().map(|p| p.1).sum::<f64>() / n;
+        let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+        if stt <= 0.0 {
+            return fit;
+        }
+        let u = pts.iter().map(|p| (p.0 - mt) * (p.1 - mx)).sum::<f64>() / stt;
+        let a = mx - u * mt;
+        let res: Vec<f64> = tracks
+            .iter()
+            .map(|tr| tr.x - a - u * (tr.t as f64 - t_ref))
+            .collect();
+        let mut abs: Vec<f64> = res
+            .iter()
+            .zip(&used)
+            .filter(|(_, &k)| k)
+            .map(|(r, _)| r.abs())
+            .collect();
+        abs.sort_by(f64::total_cmp);
+        let mad = abs[abs.len() / 2];
+        let limit = (3.0 * 1.4826 * mad).max(0.5);
+        let rms = (abs.iter().map(|r| r * r).sum::<f64>() / abs.len() as f64).sqrt();
+        fit = Some((a, u, used.clone(), rms));
+        used = res.iter().map(|r| r.abs() <= limit).collect();
+    }
+    fit
+}
+
+/// Least squares of `y = c0 + c1 τ + a sin θ + b cos θ` (τ = t − t_ref, θ = 2(ωt + φ_h)); returns `(a, b)`.
+fn fit_oscillation(samples: &[(f64, f64)], t_ref: f64, omega: f64, phi: f64) -> Option<(f64, f64)> {
+    let mut m = [[0f64; 4]; 4];
+    let mut r = [0f64; 4];
+    for &(t, y) in samples {
+        let th = 2.0 * (omega * t + phi);
+        let f = [1.0, t - t_ref, th.sin(), th.cos()];
+        for i in 0..4 {
+            for j in 0..4 {
+                m[i][j] += f[i] * f[j];
+            }
+            r[i] += f[i] * y;
+        }
+    }
+    // Gaussian elimination with partial pivoting.
+    for col in 0..4 {
+        let piv = (col..4).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
+        if m[piv][col].abs() < 1e-9 {
+            return None;
+        }
+        m.swap(col, piv);
+        r.swap(col, piv);
+        for row in 0..4 {
+            if row != col {
+                let k = m[row][col] / m[col][col];
+                let pivot_row = m[col];
+                for (x, p) in m[row].iter_mut().zip(pivot_row) {
+                    *x -= k * p;
+                }
+                r[row] -= k * r[col];
+            }
+        }
+    }
+    Some((r[2] / m[2][2], r[3] / m[3][3]))
+}
+
+/// Estimates the walker's global motion from the moving edges (see the module docs).
+///
+/// # Errors
+/// [`GlobalError`]: empty or too short input, no moving walker, a walker never (or too briefly) fully in view,
+/// no gait periodicity, or fewer in-view frames than one gait cycle. Every message carries the numbers.
+pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMotion, GlobalError> {
+    check_config(config)?;
+    let frames = &edges.strength;
+    let n = frames.len();
+    let first = frames.first().ok_or(GlobalError::Empty)?;
+    let fps = edges.info.fps;
+    if !(fps.is_finite() && fps > 0.0) {
+        return Err(GlobalError::BadFps(fps));
+    }
+    let (w, h) = (first.width(), first.height());
+    let lag = ((config.lag_s * fps).round() as usize).max(1);
+    if n < lag + 2 {
+        return Err(GlobalError::TooFewFrames {
+            frames: n,
+            needed: lag + 2,
+            lag,
+        });
+    }
+    let max_frame_energy = frames
+        .par_iter()
+        .map(|f| f.as_slice().iter().map(|&v| u64::from(v)).sum::<u64>())
+        .max()
+        .unwrap_or(0);
+    let min_energy = 2 * h as u64;
+    if max_frame_energy < min_energy {
+        return Err(GlobalError::NoMotion {
+            max_frame_energy,
+            min_energy,
+        });
+    }
+    let p = &config.proportions;
+
+    // 1. Coarse velocity candidates.
+    let factor = ((h as f64 / config.coarse_height_px as f64).round() as usize).max(1);
+    let proj = Projections::new(frames, config.coarse_bands, factor);
+    let spectrum = lag_spectrum(&proj, lag);
+    let v_max = config.max_speed_heights_per_s * h as f64 / fps;
+    let v_min = config.min_speed_heights_per_s * config.min_height_fraction * h as f64 / fps;
+    let coarse = coarse_candidates(
+        &spectrum,
+        factor,
+        lag,
+        (v_min, v_max),
+        config.candidate_min_ratio,
+        config.max_candidates,
+        2,
+    );
+    let best_strength = coarse.first().map_or(1.0, |c| c.strength);
+
+    // 2. Eq. 1 on downsampled edges for each candidate: refine, measure, score the shape.
+    let down: Vec<Plane<f32>> = frames.par_iter().map(|f| downsample(f, factor)).collect();
+    // Refinement uses at most ~75 frames spread over the whole sequence: the time span, not the count, sets
+    // the velocity resolution.
+    let stride = (n / 75).max(1);
+    let bin = factor as f64 / lag as f64;
+    struct Eval {
+        cand: VelocityCandidate,
+        t_ref: f64,
+        centre_x: f64,
+    }
+    let mut evals: Vec<Eval> = Vec::new();
+    for c in &coarse {
+        let x0 = velocity::locate_1d(&proj, c.velocity);
+        let t_ref = reference_frame(x0, c.velocity, w, n);
+        let r = velocity::refine(
+            &down,
+            factor,
+            stride,
+            t_ref,
+            (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
+            config.refine_grid,
+            config.refine_iterations,
+        );
+        let u = r.velocity;
+        let duplicate = evals.iter().any(|e| {
+            e.cand.status == CandidateStatus::Scored
+                && (e.cand.velocity_px_per_frame - u).abs() < 0.5 * bin
+        });
+        let status = if r.at_edge {
+            CandidateStatus::NoInteriorPeak
+        } else if duplicate {
+            CandidateStatus::Duplicate
+        } else {
+            CandidateStatus::Scored
+        };
+        if status != CandidateStatus::Scored {
+            evals.push(Eval {
+                cand: VelocityCandidate {
+                    status,
+                    velocity_px_per_frame: u,
+                    relative_strength: c.strength / best_strength,
+                    template_ncc: 0.0,
+                    height_px: 0.0,
+                    plausible_speed: false,
+                    chosen: false,
+                },
+                t_ref,
+                centre_x: 0.0,
+            });
+            continue;
+        }
+        let acc = remove_row_background(&scaled(
+            accumulate(
+                &shifted(&down, u, 0.0, t_ref, factor as f64, None),
+                down[0].width(),
+                down[0].height(),
+            ),
+            1.0 / n as f32,
+        ));
+        let hint = (x0 + c.velocity * t_ref) / factor as f64;
+        let (ncc, height, centre_x) = match measure_body(&acc, hint) {
+            Some(b) => (
+                template_score(&acc, &b, p),
+                b.height() * factor as f64,
+                b.centre_x * factor as f64,
+            ),
+            None => (0.0, 0.0, hint * factor as f64),
+        };
+        let speed = if height > 0.0 {
+            u.abs() * fps / height
+        } else {
+            0.0
+        };
+        let plausible = (config.min_speed_heights_per_s..=config.max_speed_heights_per_s)
+            .contains(&speed)
+            && height >= 0.5 * config.min_height_fraction * h as f64;
+        evals.push(Eval {
+            cand: VelocityCandidate {
+                status,
+                velocity_px_per_frame: u,
+                relative_strength: c.strength / best_strength,
+                template_ncc: ncc,
+                height_px: height,
+                plausible_speed: plausible,
+                chosen: false,
+            },
+            t_ref,
+            centre_x,
+        });
+    }
+    let chosen = evals
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc)
+        .max_by(|a, b| a.1.cand.template_ncc.total_cmp(&b.1.cand.template_ncc))
+        .map(|(i, _)| i);
+    let Some(ci) = chosen else {
+        let best = evals
+            .iter()
+            .max_by(|a, b| a.cand.template_ncc.total_cmp(&b.cand.template_ncc));
+        return Err(GlobalError::NoWalker {
+            candidates: evals.len(),
+            best_ncc: best.map_or(0.0, |e| e.cand.template_ncc),
+            best_velocity: best.map_or(0.0, |e| e.cand.velocity_px_per_frame),
+            min_ncc: config.min_template_ncc,
+        });
+    };
+    evals[ci].cand.chosen = true;
+    let mut warnings = Vec::new();
+    for e in &evals[..ci] {
+        if e.cand.status == CandidateStatus::Scored
+            && e.cand.relative_strength > evals[ci].cand.relative_strength
+        {
+            warnings.push(GlobalWarning::DistractorRejected {
+                velocity_px_per_frame: e.cand.velocity_px_per_frame,
+                relative_strength: e.cand.relative_strength / evals[ci].cand.relative_strength,
+                template_ncc: e.cand.template_ncc,
+            });
+        }
+    }
+    let u_coarse = evals[ci].cand.velocity_px_per_frame;
+    let t_ref = evals[ci].t_ref;
+
+    // 3. Full-resolution accumulation, head-and-torso template, tracking, velocity line.
+    let inv_n = 1.0 / n as f32;
+    let acc1 = remove_row_background(&scaled(
+        accumulate(&shifted(frames, u_coarse, 0.0, t_ref, 1.0, None), w, h),
+        inv_n,
+    ));
+    let b1 = measure_body(&acc1, evals[ci].centre_x).ok_or(GlobalError::NoWalker {
+        candidates: evals.len(),
+        best_ncc: evals[ci].cand.template_ncc,
+        best_velocity: u_coarse,
+        min_ncc: config.min_template_ncc,
+    })?;
+    let hh = b1.height();
+    let (tx0, tx1) = (
+        (b1.centre_x - 0.25 * hh).max(0.0) as usize,
+        ((b1.centre_x + 0.25 * hh) as usize).min(w),
+    );
+    let (ty0, ty1) = (
+        b1.top.max(0.0) as usize,
+        ((b1.top + (1.0 - p.hip_height) * hh) as usize).min(h),
+    );
+    let mut template = Plane::<f32>::new(tx1.saturating_sub(tx0), ty1.saturating_sub(ty0));
+    for (y, row) in template.rows_mut().enumerate() {
+        row.copy_from_slice(&acc1.row(ty0 + y)[tx0..tx1]);
+    }
+    let mean = template.as_slice().iter().sum::<f32>() / template.as_slice().len().max(1) as f32;
+    template.as_mut_slice().iter_mut().for_each(|v| *v -= mean);
+    let reach_x = ((config.track_reach * hh).ceil() as usize).max(3);
+    let reach_y = ((0.5 * config.track_reach * hh).ceil() as usize).max(2);
+    let tracks = if template.width() > 2 && template.height() > 2 {
+        track(
+            frames,
+            &template,
+            (tx0, ty0),
+            u_coarse,
+            t_ref,
+            (reach_x, reach_y),
+        )
+    } else {
+        Vec::new()
+    };
+    // Keep frames whose match is at least half the median quality (partly hidden or empty frames score low).
+    let mut q: Vec<f64> = tracks.iter().map(|t| t.ncc).collect();
+    q.sort_by(f64::total_cmp);
+    let q_med = q.get(q.len() / 2).copied().unwrap_or(0.0);
+    let good: Vec<Track> = tracks
+        .iter()
+        .copied()
+        .filter(|t| t.ncc >= 0.5 * q_med && t.ncc > 0.0)
+        .collect();
+    let (a, u, used, rms) = match robust_line(&good, t_ref) {
+        Some(f) => f,
+        None => {
+            warnings.push(GlobalWarning::FewTrackedFrames {
+                tracked: good.len(),
+                frames: n,
+            });
+            (0.0, u_coarse, vec![false; good.len()], 0.0)
+        }
+    };
+    let used_tracks: Vec<Track> = good
+        .iter()
+        .zip(&used)
+        .filter(|(_, &k)| k)
+        .map(|(t, _)| *t)
+        .collect();
+
+    // 4. Frames in view, from the averaged body's box moved along the line.
+    let x_at = |t: f64| a + u * (t - t_ref);
+    let in_view: Vec<bool> = (0..n)
+        .map(|t| {
+            let dx = x_at(t as f64);
+            b1.left + dx >= 0.0
+                && b1.right + dx <= (w - 1) as f64
+                && b1.top >= 0.0
+                && b1.bottom <= (h - 1) as f64
+        })
+        .collect();
+    let (f0, f1) = longest_run(&in_view).ok_or(GlobalError::NeverInView {
+        velocity: u,
+        height_px: hh,
+        frames: n,
+    })?;
+    let run = f1 - f0 + 1;
+    if run < n {
+        warnings.push(GlobalWarning::PartlyInView {
+            first: f0,
+            last: f1,
+            frames: n,
+        });
+    }
+
+    // 5. Period and phase from the outer-leg signal (Fig. 3).
+    let lr = &config.leg_region;
+    let signal: Vec<f64> = (f0..=f1)
+        .into_par_iter()
+        .map(|t| {
+            let cx = b1.centre_x + x_at(t as f64);
+            leg_fraction(&frames[t], cx, b1.bottom, hh, lr)
+        })
+        .collect();
+    let (min_step, max_step) = (config.step_period_s.0 * fps, config.step_period_s.1 * fps);
+    let needed = (2.0 * min_step).ceil() as usize + 2;
+    if run < needed {
+        return Err(GlobalError::TooFewInView {
+            in_view: run,
+            first: f0,
+            last: f1,
+            needed,
+            min_step_s: config.step_period_s.0,
+            fps,
+        });
+    }
+    let no_period = |periodicity: f64| GlobalError::NoPeriod {
+        first: f0,
+        last: f1,
+        periodicity,
+        min: config.min_periodicity,
+        min_step,
+        max_step,
+    };
+    let step = match step_period(&signal, f0, (min_step, max_step)) {
+        Ok(s) => s,
+        Err(PeriodIssue::NoPeak { best }) => return Err(no_period(best)),
+        Err(PeriodIssue::TooShort { needed, .. }) => {
+            return Err(GlobalError::TooFewInView {
+                in_view: run,
+                first: f0,
+                last: f1,
+                needed,
+                min_step_s: config.step_period_s.0,
+                fps,
+            })
+        }
+    };
+    if step.periodicity < config.min_periodicity {
+        return Err(no_period(step.periodicity));
+    }
+    // Below this the autocorrelation peak is barely above the noise of a 2-3 step signal.
+    const WEAK_PERIODICITY: f64 = 0.3;
+    if step.periodicity < WEAK_PERIODICITY {
+        warnings.push(GlobalWarning::WeakPeriodicity {
+            periodicity: step.periodicity,
+        });
+    }
+    let period = 2.0 * step.frames;
+    if (run as f64) < period {
+        return Err(GlobalError::ShorterThanCycle {
+            in_view: run,
+            period,
+        });
+    }
+    let mut hs = step.peak_time - config.peak_after_heel_strike * period;
+    hs = f0 as f64 + (hs - f0 as f64).rem_euclid(step.frames);
+    let omega = TAU / period;
+    let phase_rad = (-omega * hs).rem_euclid(TAU);
+    let first_hs = hs - step.frames * (hs / step.frames).floor();
+    let heel_strikes: Vec<f64> = (0..)
+        .map(|k| first_hs + f64::from(k) * step.frames)
+        .take_while(|&t| t <= (n - 1) as f64)
+        .collect();
+
+    // 6. Vertical oscillation (Eq. 3), fitted to the tracked torso heights when plausible.
+    let default_amp = config.dy_amplitude * hh;
+    let samples: Vec<(f64, f64)> = used_tracks
+        .iter()
+        .filter(|t| (f0..=f1).contains(&t.t))
+        .map(|t| (t.t as f64, t.y))
+        .collect();
+    let fitted = if !config.fit_dy {
+        Err("fitting is off".to_string())
+    } else if (samples.len() as f64) < period {
+        Err(format!(
+            "{} tracked frames, fewer than one cycle",
+            samples.len()
+        ))
+    } else {
+        match fit_oscillation(&samples, t_ref, omega, phase_rad) {
+            // Plausible: 0.2-4 % of stature (Winter's trunk moves 1.3 % amplitude).
+            Some((sa, sb)) => {
+                let amp = sa.hypot(sb);
+                if (0.002 * hh..=0.04 * hh).contains(&amp) {
+                    Ok((amp, sb.atan2(sa)))
+                } else {
+                    Err(format!(
+                        "fitted amplitude {amp:.2} px is outside 0.2-4 % of the height"
+                    ))
+                }
+            }
+            None => Err("singular fit".to_string()),
+        }
+    };
+    let oscillation = match fitted {
+        Ok((amplitude_px, offset_rad)) => VerticalOscillation {
+            amplitude_px,
+            offset_rad,
+            fitted: true,
+        },
+        Err(reason) => {
+            if config.fit_dy {
+                warnings.push(GlobalWarning::DefaultOscillation {
+                    reason,
+                    amplitude_px: default_amp,
+                });
+            }
+            VerticalOscillation {
+                amplitude_px: default_amp,
+                offset_rad: PI / 4.0,
+                fitted: false,
+            }
+        }
+    };
+    let dy: Vec<f64> = (0..n)
+        .map(|t| {
+            oscillation.amplitude_px
+                * (2.0 * (omega * t as f64 + phase_rad) + oscillation.offset_rad).sin()
+        })
+        .collect();
+
+    // 7. Second accumulation with dy: head top and ellipses from it; the floor from the first (the feet do
+    //    not oscillate with the torso).
+    let acc2 = remove_row_background(&scaled(
+        accumulate(&shifted(frames, u, a, t_ref, 1.0, Some(&dy)), w, h),
+        inv_n,
+    ));
+    let b2 = measure_body(&acc2, b1.centre_x).unwrap_or(b1);
+    let body_box = BodyBox {
+        top: b2.top,
+        centre_x: b2.centre_x,
+        ..b1
+    };
+    let height_px = body_box.height();
+    let head = fit_ellipse(&acc2, &shape::head_search(&body_box, p));
+    let torso = fit_ellipse(&acc2, &shape::torso_search(&body_box, p));
+
+    let hip_y = body_box.bottom - p.hip_height * height_px;
+    let pelvis = |t: f64, dyt: f64| [body_box.centre_x + x_at(t), hip_y + dyt];
+    let track_res: std::collections::HashMap<usize, f64> = used_tracks
+        .iter()
+        .map(|tr| (tr.t, tr.x - x_at(tr.t as f64)))
+        .collect();
+    let per_frame = (0..n)
+        .map(|t| {
+            let dx = x_at(t as f64);
+            GlobalFrame {
+                index: t,
+                pelvis_px: pelvis(t as f64, dy[t]),
+                bbox_px: [
+                    b1.left + dx,
+                    body_box.top + dy[t],
+                    b1.right + dx,
+                    body_box.bottom,
+                ],
+                dy_px: dy[t],
+                in_view: in_view[t],
+                track_residual_px: track_res.get(&t).copied(),
+            }
+        })
+        .collect();
+    let mid_dy = oscillation.amplitude_px
+        * (2.0 * (omega * t_ref + phase_rad) + oscillation.offset_rad).sin();
+    Ok(GlobalMotion {
+        frames: n,
+        fps,
+        direction: if u >= 0.0 { 1 } else { -1 },
+        velocity_px_per_frame: u,
+        height_px,
+        floor_y_px: body_box.bottom,
+        reference_frame: t_ref,
+        start_px: pelvis(0.0, dy[0]),
+        mid_px: pelvis(t_ref, mid_dy),
+        gait: GaitPhase {
+            period_frames: period,
+            step_period_frames: step.frames,
+            heel_strike_frame: hs,
+            heel_strikes_frames: heel_strikes,
+            phase_rad,
+            periodicity: step.periodicity,
+        },
+        oscillation,
+        body: BodyEllipses { head, torso },
+        in_view: (f0, f1),
+        per_frame,
+        quality: GlobalQuality {
+            template_ncc: evals[ci].cand.template_ncc,
+            candidates: evals.into_iter().map(|e| e.cand).collect(),
+            tracked_frames: used_tracks.len(),
+            track_rms_px: rms,
+            coarse_factor: factor,
+        },
+        warnings,
+    })
+}
+
+/// Middle of the frames in which an object at `x0 + u t` is inside `0..width`, clamped to the sequence.
+fn reference_frame(x0: f64, u: f64, width: usize, n: usize) -> f64 {
+    let last = (n - 1) as f64;
+    if u.abs() < 1e-9 {
+        return (last / 2.0).round();
+    }
+    let ta = (0.0 - x0) / u;
+    let tb = (width as f64 - x0) / u;
+    let (lo, hi) = (ta.min(tb).max(0.0), ta.max(tb).min(last));
+    if hi < lo {
+        return (last / 2.0).round();
+    }
+    (0.5 * (lo + hi)).round()
+}
+
+/// Longest run of `true`, as inclusive `(first, last)`.
+fn longest_run(flags: &[bool]) -> Option<(usize, usize)> {
+    let mut best: Option<(usize, usize)> = None;
+    let mut start = None;
+    for (i, &f) in flags.iter().chain(std::iter::once(&false)).enumerate() {
+        match (f, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                if best.is_none_or(|(a, b)| i - s > b - a + 1) {
+                    best = Some((s, i - 1));
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
+/// Outer / (inner + outer) edge strength of the lower legs about the body axis `cx` (Fig. 3).
+fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> f64 {
+    let (w, hgt) = (e.width() as f64, e.height());
+    let y0 = (floor - r.top * h).max(0.0) as usize;
+    let y1 = ((floor + 0.02 * h).ceil() as usize).min(hgt);
+    let col = |d: f64| (cx + d).clamp(0.0, w) as usize;
+    let (o0, i0, i1, o1) = (
+        col(-r.outer * h),
+        col(-r.inner * h),
+        col(r.inner * h),
+        col(r.outer * h),
+    );
+    let (mut inner, mut outer) = (0u64, 0u64);
+    for y in y0..y1 {
+        let row = e.row(y);
+        let sum = |a: usize, b: usize| row[a..b].iter().map(|&v| u64::from(v)).sum::<u64>();
+        inner += sum(i0, i1);
+        outer += sum(o0, i0) + sum(i1, o1);
+    }
+    if inner + outer == 0 {
+        0.0
+    } else {
+        outer as f64 / (inner + outer) as f64
+    }
+}
+
+/// Benchmark entry point: best of `runs` timings of [`estimate`] on `edges`.
+///
+/// # Errors
+/// As [`estimate`].
+pub fn benchmark(
+    edges: &MotionEdges,
+    config: &GlobalConfig,
+    runs: usize,
+) -> Result<Throughput, GlobalError> {
+    Throughput::measure(edges.len(), runs, || estimate(edges, config).map(drop))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,352 @@
+//! Velocity search, coarse to fine.
+//!
+//! 1. **Coarse spectrum.** Each `E_t` is summed into `bands` horizontal bands and `factor`-pixel columns
+//!    (a projection, cost `O(W·H)` a frame). The cross-correlation of frame `t` with frame `t + lag`, summed
+//!    over `t` and bands, peaks at a shift of `u·lag` for every object moving at `u` px/frame. All shifts come
+//!    out of one FFT per band and frame, so the cost does not depend on the velocity range at all. This is the
+//!    two-frame case of Eq. 1; the peaks are the velocity candidates.
+//! 2. **Refinement.** Around each candidate the sharpness `Σ A_u²` of the full Eq. 1 accumulation on the
+//!    `factor`-downsampled edge maps is maximised by golden-section search (a fixed number of accumulations).
+//! 3. Per-frame tracking at full resolution (in `mod.rs`) then fixes the velocity to sub-pixel precision.
+
+use rustfft::num_complex::Complex32;
+use rustfft::FftPlanner;
+
+use super::accumulate::{accumulate, energy, Shifted};
+use crate::plane::Plane;
+
+/// Band x column projections of every frame.
+pub struct Projections {
+    /// Bands (rows of the projection).
+    pub bands: usize,
+    /// Columns (image width / factor).
+    pub cols: usize,
+    /// Column width, px.
+    pub factor: usize,
+    /// `bands * cols` sums per frame.
+    pub data: Vec<Vec<f32>>,
+}
+
+impl Projections {
+    /// Projects every frame.
+    pub fn new(frames: &[Plane<u8>], bands: usize, factor: usize) -> Self {
+        use rayon::prelude::*;
+        let (w, h) = (frames[0].width(), frames[0].height());
+        let cols = (w / factor).max(1);
+        let bands = bands.clamp(1, h);
+        let data = frames
+            .par_iter()
+            .map(|f| {
+                let mut out = vec![0f32; bands * cols];
+                for (y, row) in f.rows().enumerate() {
+                    let b = y * bands / h;
+                    let dst = &mut out[b * cols..(b + 1) * cols];
+                    for (d, block) in dst.iter_mut().zip(row.chunks_exact(factor)) {
+                        *d += block.iter().map(|&v| f32::from(v)).sum::<f32>();
+                    }
+                }
+                out
+            })
+            .collect();
+        Self {
+            bands,
+            cols,
+            factor,
+            data,
+        }
+    }
+
+    /// Column profile (all bands summed) of frame `t`.
+    pub fn column_profile(&self, t: usize) -> Vec<f32> {
+        let mut out = vec![0f32; self.cols];
+        for band in self.data[t].chunks_exact(self.cols) {
+            for (o, &v) in out.iter_mut().zip(band) {
+                *o += v;
+            }
+        }
+        out
+    }
+}
+
+/// Exponent of the spectral weighting `S / |S|^β` of the summed cross-power spectrum. β = 1 is phase
+/// correlation (every motion a sharp peak whatever its brightness, but noisy), β = 0 plain correlation (a
+/// large bright object becomes a broad hill that hides a fainter walker's peak); 0.5 keeps peaks sharp
+/// and still ranks them by strength.
+const WHITENING: f32 = 0.5;
+
+/// Cross-correlation at lag `lag` frames, summed over frames and bands: entry `d + cols − 1` holds the shift
+/// `d` in columns (`d` in `−(cols−1)..=cols−1`). Each band row is differentiated along x first (removing
+/// the broad component of large objects) and the summed cross-power spectrum is partly whitened
+/// ([`WHITENING`]), so every coherent motion gives a sharp peak.
+pub fn lag_spectrum(p: &Projections, lag: usize) -> Vec<f64> {
+    let n = p.data.len();
+    let len = (2 * p.cols).next_power_of_two();
+    let mut planner = FftPlanner::<f32>::new();
+    let fwd = planner.plan_fft_forward(len);
+    let inv = planner.plan_fft_inverse(len);
+    let spectra: Vec<Vec<Complex32>> = p
+        .data
+        .iter()
+        .map(|frame| {
+            let mut all = Vec::with_capacity(p.bands * len);
+            for band in frame.chunks_exact(p.cols) {
+                let start = all.len();
+                all.push(Complex32::new(0.0, 0.0));
+                all.extend(band.windows(2).map(|d| Complex32::new(d[1] - d[0], 0.0)));
+                all.resize(start + len, Complex32::new(0.0, 0.0));
+            }
+            for chunk in all.chunks_exact_mut(len) {
+                fwd.process(chunk);
+            }
+            all
+        })
+        .collect();
+    let mut sum = vec![Complex32::new(0.0, 0.0); len];
+    for t in 0..n.saturating_sub(lag) {
+        for (a, b) in spectra[t]
+            .chunks_exact(len)
+            .zip(spectra[t + lag].chunks_exact(len))
+        {
+            for ((s, x), y) in sum.iter_mut().zip(a).zip(b) {
+                *s += x.conj() * y;
+            }
+        }
+    }
+    let peak = sum.iter().map(|c| c.norm()).fold(0.0f32, f32::max);
+    // Bins below 1e-6 of the strongest carry no signal; leave them unamplified.
+    let floor = peak * 1e-6;
+    for s in &mut sum {
+        let m = s.norm();
+        if m > floor {
+            *s /= m.powf(WHITENING);
+        } else {
+            *s = Complex32::new(0.0, 0.0);
+        }
+    }
+    inv.process(&mut sum);
+    let cols = p.cols as isize;
+    (-(cols - 1)..cols)
+        .map(|d| f64::from(sum[d.rem_euclid(len as isize) as usize].re) / len as f64)
+        .collect()
+}
+
+/// A velocity candidate from the coarse spectrum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coarse {
+    /// Velocity, px/frame (signed).
+    pub velocity: f64,
+    /// Correlation at the peak.
+    pub strength: f64,
+}
+
+/// Maxima of the spectrum over ±`radius` bins with `min_px ≤ |u| ≤ max_px` and at least `min_ratio` of the
+/// strongest, best first (ties: smaller |u| first), at most `max` of them, with parabolic sub-bin
+/// interpolation.
+pub fn coarse_candidates(
+    spectrum: &[f64],
+    factor: usize,
+    lag: usize,
+    (min_px, max_px): (f64, f64),
+    min_ratio: f64,
+    max: usize,
+    radius: usize,
+) -> Vec<Coarse> {
+    let cols = spectrum.len().div_ceil(2) as isize;
+    let to_u = |d: f64| d * factor as f64 / lag as f64;
+    let mut peaks: Vec<Coarse> = Vec::new();
+    for i in 1..spectrum.len().saturating_sub(1) {
+        let d = i as isize - (cols - 1);
+        let u = to_u(d as f64).abs();
+        if u < min_px || u > max_px {
+            continue;
+        }
+        let (a, b, c) = (spectrum[i - 1], spectrum[i], spectrum[i + 1]);
+        let lo = i.saturating_sub(radius.max(1));
+        let hi = (i + radius.max(1)).min(spectrum.len() - 1);
+        let dominant = (lo..=hi).all(|j| j == i || spectrum[j] < b || (j > i && spectrum[j] <= b));
+        if b > 0.0 && dominant {
+            let denom = a - 2.0 * b + c;
+            let off = if denom < 0.0 {
+                (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            };
+            peaks.push(Coarse {
+                velocity: to_u(d as f64 + off),
+                strength: b,
+            });
+        }
+    }
+    let best = peaks.iter().map(|p| p.strength).fold(0.0, f64::max);
+    peaks.retain(|p| p.strength >= min_ratio * best);
+    peaks.sort_by(|a, b| {
+        b.strength
+            .total_cmp(&a.strength)
+            .then(a.velocity.abs().total_cmp(&b.velocity.abs()))
+    });
+    peaks.truncate(max);
+    peaks
+}
+
+/// Position (px, full resolution) at frame 0 of the strongest object moving at `u`, from the column
+/// profiles accumulated on a canvas wide enough for the whole track.
+pub fn locate_1d(p: &Projections, u: f64) -> f64 {
+    let n = p.data.len();
+    let f = p.factor as f64;
+    let du = u / f;
+    let span = (du.abs() * n as f64).ceil() as usize + 2;
+    let width = p.cols + span;
+    // Canvas column c corresponds to frame-0 column c - offset.
+    let offset = if du > 0.0 { span as f64 } else { 0.0 };
+    let mut acc = vec![0f64; width];
+    for t in 0..n {
+        let prof = p.column_profile(t);
+        let shift = offset - du * t as f64;
+        let k = shift.floor();
+        let fr = shift - k;
+        let k = k as isize;
+        for (c, &v) in prof.iter().enumerate() {
+            let i = c as isize + k;
+            if i >= 0 && (i as usize) + 1 < width {
+                acc[i as usize] += f64::from(v) * (1.0 - fr);
+                acc[i as usize + 1] += f64::from(v) * fr;
+            }
+        }
+    }
+    let smooth: Vec<f64> = (0..width)
+        .map(|i| acc[i.saturating_sub(1)..(i + 2).min(width)].iter().sum())
+        .collect();
+    let best = (0..width)
+        .max_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
+        .unwrap_or(0);
+    (best as f64 - offset + 0.5) * f
+}
+
+/// A refined velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refined {
+    /// Velocity, px/frame.
+    pub velocity: f64,
+    /// `Σ A_u²` there.
+    pub energy: f64,
+    /// The best grid point was at an end of the bracket: no interior maximum, so not an object's velocity
+    /// (a sidelobe of one nearby, or the slope of a stronger one).
+    pub at_edge: bool,
+}
+
+/// Maximises `Σ A_u²` over `u` in `[lo, hi]` on downsampled `frames` (scale `factor`), using every
+/// `stride`-th frame: a grid of `grid` points (robust to several local maxima), then `iterations`
+/// golden-section steps between the best point's neighbours.
+pub fn refine(
+    frames: &[Plane<f32>],
+    factor: usize,
+    stride: usize,
+    t_ref: f64,
+    (lo, hi): (f64, f64),
+    grid: usize,
+    iterations: usize,
+) -> Refined {
+    let (w, h) = (frames[0].width(), frames[0].height());
+    let score = |u: f64| {
+        let items: Vec<Shifted<'_, f32>> = frames
+            .iter()
+            .enumerate()
+            .step_by(stride.max(1))
+            .map(|(t, plane)| Shifted {
+                plane,
+                dx: (u * (t as f64 - t_ref) / factor as f64) as f32,
+                dy: 0.0,
+            })
+            .collect();
+        energy(&accumulate(&items, w, h))
+    };
+    let grid = grid.max(3);
+    let step = (hi - lo) / (grid - 1) as f64;
+    let values: Vec<f64> = (0..grid).map(|i| score(lo + step * i as f64)).collect();
+    let best = (0..grid)
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .unwrap_or(0);
+    let at_edge = best == 0 || best == grid - 1;
+    let centre = lo + step * best as f64;
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (centre - step, centre + step);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (score(c), score(d));
+    for _ in 0..iterations {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = score(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = score(d);
+        }
+    }
+    let (velocity, energy) = if fc > fd { (c, fc) } else { (d, fd) };
+    let (velocity, energy) = if values[best] > energy {
+        (centre, values[best])
+    } else {
+        (velocity, energy)
+    };
+    Refined {
+        velocity,
+        energy,
+        at_edge,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moving_bars(n: usize, u: f64, w: usize) -> Vec<Plane<u8>> {
+        (0..n)
+            .map(|t| {
+                let mut p = Plane::<u8>::new(w, 32);
+                let x0 = 20.0 + u * t as f64;
+                for y in 8..24 {
+                    for x in 0..w {
+                        let d = x as f64 - x0;
+                        if (0.0..12.0).contains(&d) && (d as usize % 4) < 2 {
+                            p.row_mut(y)[x] = 200;
+                        }
+                    }
+                }
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn coarse_spectrum_and_refinement_find_the_velocity() {
+        let frames = moving_bars(40, 2.3, 160);
+        let p = Projections::new(&frames, 4, 2);
+        let spec = lag_spectrum(&p, 4);
+        let c = coarse_candidates(&spec, 2, 4, (0.5, 10.0), 0.1, 3, 2);
+        assert!(!c.is_empty());
+        assert!((c[0].velocity - 2.3).abs() < 0.5, "{c:?}");
+        let x0 = locate_1d(&p, c[0].velocity);
+        assert!((x0 - 26.0).abs() < 6.0, "{x0}");
+        let down: Vec<Plane<f32>> = frames
+            .iter()
+            .map(|f| super::super::accumulate::downsample(f, 2))
+            .collect();
+        let r = refine(
+            &down,
+            2,
+            1,
+            20.0,
+            (c[0].velocity - 1.0, c[0].velocity + 1.0),
+            9,
+            10,
+        );
+        assert!((r.velocity - 2.3).abs() < 0.05, "{r:?}");
+        assert!(!r.at_edge);
+    }
+}

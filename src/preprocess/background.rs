@@ -1,0 +1,242 @@
+//! Temporal-median background on a key-frame grid, by a sliding 256-bin histogram per pixel.
+//!
+//! For key `k` the background is the per-pixel (lower) median of the gray frames in a window of `2K+1` frames
+//! around the key's centre frame. The window is shifted, not shortened, at the ends of the sequence, so every
+//! median is over the same number of frames (the whole sequence when it is shorter than the window).
+//!
+//! Cost: every frame is added to and removed from each pixel's histogram once (two increments), and the median
+//! is moved incrementally from the previous key's (Huang's running-median pointer), so the work is `O(N·W·H)`
+//! plus a small amount per key, not a sort per pixel per frame. Rows are independent and run in parallel; one
+//! row's histograms (`width·256` `u16` counts, 368 KB at 720 px) stay in the L2 cache.
+
+use rayon::prelude::*;
+
+use crate::plane::Plane;
+
+/// Which frames each key background is computed from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct KeyGrid {
+    /// Frames in the sequence.
+    pub frames: usize,
+    /// Frames per key: frame `t` uses key `t / step`.
+    pub step: usize,
+    /// Inclusive frame window `[lo, hi]` of each key.
+    pub windows: Vec<(usize, usize)>,
+}
+
+impl KeyGrid {
+    /// Keys every `step` frames; each key's window is `2·half+1` frames centred on the middle of its step,
+    /// shifted to stay inside `0..frames`.
+    ///
+    /// # Panics
+    /// If `frames == 0` or `step == 0`.
+    pub fn new(frames: usize, step: usize, half: usize) -> Self {
+        assert!(frames > 0 && step > 0, "key grid needs frames and a step");
+        let keys = frames.div_ceil(step);
+        let len = (2 * half + 1).min(frames);
+        let windows = (0..keys)
+            .map(|k| {
+                let centre = (k * step + step / 2).min(frames - 1);
+                let lo = centre.saturating_sub(len / 2).min(frames - len);
+                (lo, lo + len - 1)
+            })
+            .collect();
+        Self {
+            frames,
+            step,
+            windows,
+        }
+    }
+
+    /// Key used by frame `t`.
+    pub fn key_of(&self, t: usize) -> usize {
+        (t / self.step).min(self.windows.len() - 1)
+    }
+}
+
+/// Per-pixel running median state for one row.
+struct RowMedian {
+    hist: Vec<u16>,
+    median: Vec<u8>,
+    below: Vec<u16>,
+}
+
+impl RowMedian {
+    fn new(width: usize) -> Self {
+        Self {
+            hist: vec![0; width * 256],
+            median: vec![0; width],
+            below: vec![0; width],
+        }
+    }
+
+    fn reset(&mut self) {
+        self.hist.fill(0);
+        self.median.fill(0);
+        self.below.fill(0);
+    }
+
+    fn add(&mut self, row: &[u8]) {
+        for (x, (&v, (m, b))) in row
+            .iter()
+            .zip(self.median.iter().zip(self.below.iter_mut()))
+            .enumerate()
+        {
+            self.hist[x * 256 + v as usize] += 1;
+            *b += u16::from(v < *m);
+        }
+    }
+
+    fn remove(&mut self, row: &[u8]) {
+        for (x, (&v, (m, b))) in row
+            .iter()
+            .zip(self.median.iter().zip(self.below.iter_mut()))
+            .enumerate()
+        {
+            self.hist[x * 256 + v as usize] -= 1;
+            *b -= u16::from(v < *m);
+        }
+    }
+
+    /// Moves every pixel's pointer to the sample of rank `rank` (0-based) and writes the medians to `out`.
+    fn settle(&mut self, rank: u16, out: &mut [u8]) {
+        let pixels = self
+            .hist
+            .chunks_exact(256)
+            .zip(self.median.iter_mut().zip(self.below.iter_mut()))
+            .zip(out.iter_mut());
+        for ((h, (med, bel)), o) in pixels {
+            let mut m = *med as usize;
+            let mut below = *bel;
+            while below > rank {
+                m -= 1;
+                below -= h[m];
+            }
+            while below + h[m] <= rank {
+                below += h[m];
+                m += 1;
+            }
+            *med = m as u8;
+            *bel = below;
+            *o = m as u8;
+        }
+    }
+}
+
+/// Key backgrounds: `grid.windows.len()` planes, the per-pixel lower median of each key's window.
+///
+/// # Panics
+/// If `frames` is empty or shorter than `grid.frames`, or the frames differ in size.
+pub fn key_backgrounds(frames: &[Plane<u8>], grid: &KeyGrid) -> Vec<Plane<u8>> {
+    let (width, height) = (frames[0].width(), frames[0].height());
+    assert!(
+        frames.len() >= grid.frames,
+        "fewer frames than the key grid"
+    );
+    let keys = grid.windows.len();
+    let (lo0, hi0) = grid.windows[0];
+    let rank = ((hi0 - lo0) / 2) as u16;
+    // One buffer per row: the row of every key background, key-major.
+    let rows: Vec<Vec<u8>> = (0..height)
+        .into_par_iter()
+        .map_init(
+            || RowMedian::new(width),
+            |state, y| {
+                state.reset();
+                let mut out = vec![0u8; keys * width];
+                for frame in &frames[lo0..=hi0] {
+                    state.add(frame.row(y));
+                }
+                let (mut lo, mut hi) = (lo0, hi0);
+                for (k, &(wlo, whi)) in grid.windows.iter().enumerate() {
+                    while hi < whi {
+                        hi += 1;
+                        state.add(frames[hi].row(y));
+                    }
+                    while lo < wlo {
+                        state.remove(frames[lo].row(y));
+                        lo += 1;
+                    }
+                    state.settle(rank, &mut out[k * width..(k + 1) * width]);
+                }
+                out
+            },
+        )
+        .collect();
+    (0..keys)
+        .map(|k| {
+            let mut data = Vec::with_capacity(width * height);
+            for row in &rows {
+                data.extend_from_slice(&row[k * width..(k + 1) * width]);
+            }
+            Plane::from_vec(width, height, data)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_windows_keep_their_length_at_the_ends() {
+        let g = KeyGrid::new(20, 4, 3);
+        assert_eq!(g.windows.len(), 5);
+        assert!(g.windows.iter().all(|&(lo, hi)| hi - lo == 6 && hi < 20));
+        assert_eq!(g.windows[0], (0, 6));
+        assert_eq!(g.key_of(19), 4);
+        let short = KeyGrid::new(3, 2, 10);
+        assert!(short.windows.iter().all(|&w| w == (0, 2)));
+    }
+
+    #[test]
+    fn median_ignores_a_passing_object() {
+        let frames: Vec<Plane<u8>> = (0..9)
+            .map(|t| {
+                let mut p = Plane::filled(6, 2, 50u8);
+                p.row_mut(0)[t % 6] = 250;
+                p
+            })
+            .collect();
+        let bg = key_backgrounds(&frames, &KeyGrid::new(9, 3, 4));
+        assert!(bg.iter().all(|b| b.as_slice().iter().all(|&v| v == 50)));
+    }
+
+    mod proptests {
+        use proptest::prelude::*;
+
+        use super::super::*;
+
+        fn naive(frames: &[Plane<u8>], lo: usize, hi: usize, x: usize, y: usize) -> u8 {
+            let mut v: Vec<u8> = (lo..=hi).map(|t| frames[t].get(x, y).unwrap()).collect();
+            v.sort_unstable();
+            v[(v.len() - 1) / 2]
+        }
+
+        proptest! {
+            #[test]
+            fn matches_a_sort_per_pixel(
+                n in 1usize..24, step in 1usize..6, half in 0usize..8,
+                w in 1usize..7, h in 1usize..4, seed in any::<u64>(), levels in 2u32..256,
+            ) {
+                let mut s = seed | 1;
+                let frames: Vec<Plane<u8>> = (0..n).map(|_| {
+                    let data = (0..w * h).map(|_| {
+                        s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+                        ((s % u64::from(levels)) * 255 / u64::from(levels - 1).max(1)) as u8
+                    }).collect();
+                    Plane::from_vec(w, h, data)
+                }).collect();
+                let grid = KeyGrid::new(n, step, half);
+                let bg = key_backgrounds(&frames, &grid);
+                for (k, &(lo, hi)) in grid.windows.iter().enumerate() {
+                    for y in 0..h {
+                        for x in 0..w {
+                            prop_assert_eq!(bg[k].get(x, y).unwrap(), naive(&frames, lo, hi, x, y));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

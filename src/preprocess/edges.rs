@@ -1,0 +1,139 @@
+//! Moving edges of one frame: Sobel magnitude where the frame differs from its background.
+//!
+//! `E_t(x, y) = |∇I_t|(x, y) / 4` where the dilated foreground mask `M_t = dilate(|I_t − B_t| > τ)` is set,
+//! else 0. The factor 1/4 makes the unit a grey level of step contrast (a vertical step of `c` grey levels
+//! gives a Sobel response of `4c`), so strength fits a `u8` without a per-sequence scale; 255 is a clamp that a
+//! step of full contrast just reaches. The 1-pixel frame border, where the 3x3 kernel has no support, is 0.
+
+use crate::plane::Plane;
+
+/// Sobel magnitude / 4 of row `r1` with neighbours `r0` (above) and `r2` (below), written to `out` where
+/// `mask` is non-zero and 0 elsewhere.
+fn sobel_row(r0: &[u8], r1: &[u8], r2: &[u8], mask: &[u8], out: &mut [u8]) {
+    let w = out.len();
+    out.fill(0);
+    if w < 3 {
+        return;
+    }
+    for x in 1..w - 1 {
+        let a = |r: &[u8], i: usize| i32::from(r[i]);
+        let gx = (a(r0, x + 1) - a(r0, x - 1))
+            + 2 * (a(r1, x + 1) - a(r1, x - 1))
+            + (a(r2, x + 1) - a(r2, x - 1));
+        let gy = (a(r2, x - 1) + 2 * a(r2, x) + a(r2, x + 1))
+            - (a(r0, x - 1) + 2 * a(r0, x) + a(r0, x + 1));
+        let mag = ((gx * gx + gy * gy) as f32).sqrt() * 0.25;
+        out[x] = if mask[x] != 0 {
+            mag.round().min(255.0) as u8
+        } else {
+            0
+        };
+    }
+}
+
+/// ORs `src` shifted by `-r..=r` into `dst` (a 1-D binary dilation of radius `r`).
+fn dilate_row(src: &[u8], r: usize, dst: &mut [u8]) {
+    let w = src.len();
+    dst.copy_from_slice(src);
+    for d in 1..=r.min(w.saturating_sub(1)) {
+        for (o, &s) in dst[..w - d].iter_mut().zip(&src[d..]) {
+            *o |= s;
+        }
+        for (o, &s) in dst[d..].iter_mut().zip(&src[..w - d]) {
+            *o |= s;
+        }
+    }
+}
+
+/// Raw foreground `|frame − background| > threshold` as 0/1, dilated by a `(2r+1)²` square.
+pub fn foreground_mask(
+    frame: &Plane<u8>,
+    background: &Plane<u8>,
+    threshold: u8,
+    r: usize,
+) -> Plane<u8> {
+    let (w, h) = (frame.width(), frame.height());
+    let mut horiz = Plane::<u8>::new(w, h);
+    let mut raw = vec![0u8; w];
+    for ((f, b), out) in frame.rows().zip(background.rows()).zip(horiz.rows_mut()) {
+        for ((m, &fv), &bv) in raw.iter_mut().zip(f).zip(b) {
+            *m = u8::from(fv.abs_diff(bv) > threshold);
+        }
+        dilate_row(&raw, r, out);
+    }
+    let mut mask = Plane::<u8>::new(w, h);
+    for y in 0..h {
+        let lo = y.saturating_sub(r);
+        let hi = (y + r).min(h - 1);
+        let row = mask.row_mut(y);
+        for yy in lo..=hi {
+            for (o, &s) in row.iter_mut().zip(horiz.row(yy)) {
+                *o |= s;
+            }
+        }
+    }
+    mask
+}
+
+/// Moving-edge image `E_t` of one frame (see the module docs).
+pub fn moving_edge_frame(
+    frame: &Plane<u8>,
+    background: &Plane<u8>,
+    threshold: u8,
+    dilate_px: usize,
+) -> Plane<u8> {
+    let (w, h) = (frame.width(), frame.height());
+    let mask = foreground_mask(frame, background, threshold, dilate_px);
+    let mut out = Plane::<u8>::new(w, h);
+    if h < 3 {
+        return out;
+    }
+    for y in 1..h - 1 {
+        sobel_row(
+            frame.row(y - 1),
+            frame.row(y),
+            frame.row(y + 1),
+            mask.row(y),
+            out.row_mut(y),
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_edge_has_its_contrast_as_strength() {
+        let mut f = Plane::filled(8, 5, 10u8);
+        for y in 0..5 {
+            for x in 4..8 {
+                f.row_mut(y)[x] = 110;
+            }
+        }
+        let bg = Plane::filled(8, 5, 10u8);
+        let e = moving_edge_frame(&f, &bg, 20, 2);
+        // Sobel of a 100-level step is 4*100 on the two columns beside it, so strength 100.
+        assert_eq!(e.get(3, 2), Some(100));
+        assert_eq!(e.get(4, 2), Some(100));
+        assert_eq!(e.get(1, 2), Some(0));
+        assert_eq!(e.get(3, 0), Some(0), "border row");
+    }
+
+    #[test]
+    fn static_edges_are_removed_and_the_mask_is_dilated() {
+        let mut f = Plane::filled(9, 9, 0u8);
+        f.row_mut(4)[4] = 200;
+        let bg = f.clone();
+        assert!(moving_edge_frame(&f, &bg, 20, 2)
+            .as_slice()
+            .iter()
+            .all(|&v| v == 0));
+        let m = foreground_mask(&f, &Plane::filled(9, 9, 0u8), 20, 2);
+        let set: usize = m.as_slice().iter().map(|&v| usize::from(v)).sum();
+        assert_eq!(set, 25);
+        assert_eq!(m.get(2, 2), Some(1));
+        assert_eq!(m.get(1, 4), Some(0));
+    }
+}
