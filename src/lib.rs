@@ -15,12 +15,16 @@ pub mod contour;
 pub mod eval;
 pub mod events;
 pub mod export;
+pub mod global;
 pub mod io;
 pub mod model;
 pub mod output;
 pub mod plane;
+pub mod preprocess;
 pub mod report;
 pub mod rig;
 pub mod synth;
+#[cfg(test)]
+mod test_walker;
 
 pub use gaitcap_exporters as exporters;
