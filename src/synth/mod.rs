@@ -561,7 +561,9 @@ pub fn write(
             Ok(())
         })?;
     let truth_path = root.join("truth.json");
-    let text = serde_json::to_string_pretty(&output.truth)?;
+    // Compact JSON: a 100-frame truth is about a third of the pretty-printed size.
+    let mut text = serde_json::to_string(&output.truth)?;
+    text.push('\n');
     crate::output::write_bytes_atomic(&truth_path, text.as_bytes())?;
     Ok(staged.commit()?)
 }
