@@ -19,6 +19,7 @@ pub mod global;
 pub mod io;
 pub mod model;
 pub mod output;
+pub mod pipeline;
 pub mod plane;
 pub mod preprocess;
 pub mod report;

@@ -14,6 +14,7 @@
 //! edges, since the contours end at the ankle (the paper does not model the foot).
 
 pub mod greedy;
+pub mod reestimate;
 
 use glam::DVec2;
 use rayon::prelude::*;

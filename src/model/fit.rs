@@ -321,7 +321,8 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
     }
 }
 
-/// Fits the model to the evidence (one [`FrameEvidence`] per track frame).
+/// Fits the model to the evidence (one [`FrameEvidence`] per track frame): a coarse phase search, then
+/// coordinate descent (see [`refine`]).
 pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> RigidFit {
     let track = model.track;
     let t0 = track.heel_strike_frame;
@@ -350,58 +351,9 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
         .copied()
         .fold((f64::MIN, base), |a, b| if b.0 > a.0 { b } else { a });
 
-    // Coordinate descent with shrinking steps, from the best phase and from its half-cycle twin, so the
-    // leg labelling is decided by the adapted model rather than by the prior.
-    let refine = |start: GaitParams| -> (f64, GaitParams) {
-        let mut p = start;
-        let mut s = model.score(&p, evidence, cfg);
-        let h = track.height_px;
-        let mut steps = [
-            0.04 * period,
-            0.01 * period,
-            0.01 * h,
-            0.01 * h,
-            3.0,
-            0.1,
-            3.0,
-            0.1,
-            3.0,
-            0.1,
-        ];
-        for _ in 0..cfg.rounds {
-            for (i, step) in steps.iter_mut().enumerate() {
-                let mut improved = false;
-                for sign in [1.0, -1.0] {
-                    let mut q = p;
-                    let d = sign * *step;
-                    match i {
-                        0 => q.right_heel_strike += d,
-                        1 => q.period_frames += d,
-                        2 => q.pelvis_offset_px[0] += d,
-                        3 => q.pelvis_offset_px[1] += d,
-                        4 => q.hip.offset_deg += d,
-                        5 => q.hip.scale += d,
-                        6 => q.knee.offset_deg += d,
-                        7 => q.knee.scale += d,
-                        8 => q.ankle.offset_deg += d,
-                        _ => q.ankle.scale += d,
-                    }
-                    clamp_params(&mut q, cfg, track);
-                    let sq = model.score(&q, evidence, cfg);
-                    if sq > s {
-                        s = sq;
-                        p = q;
-                        improved = true;
-                        break;
-                    }
-                }
-                if !improved {
-                    *step *= 0.5;
-                }
-            }
-        }
-        (s, p)
-    };
+    // Coordinate descent from the best phase and from its half-cycle twin, so the leg labelling is decided
+    // by the adapted model rather than by the prior.
+    let refine = |start: GaitParams| refine(model, evidence, cfg, start);
     let twin = GaitParams {
         right_heel_strike: best.1.right_heel_strike + 0.5 * period,
         ..best.1
@@ -426,4 +378,64 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
         alternative_score: other.0,
         prior_score: model.score(&prior, evidence, cfg),
     }
+}
+
+/// Coordinate descent with shrinking steps on every parameter from `start`; returns the score and the
+/// parameters.
+pub fn refine(
+    model: &Model<'_>,
+    evidence: &[FrameEvidence],
+    cfg: &FitConfig,
+    start: GaitParams,
+) -> (f64, GaitParams) {
+    let track = model.track;
+    let period = track.period_frames;
+    let mut p = start;
+    let mut s = model.score(&p, evidence, cfg);
+    let h = track.height_px;
+    let mut steps = [
+        0.04 * period,
+        0.01 * period,
+        0.01 * h,
+        0.01 * h,
+        3.0,
+        0.1,
+        3.0,
+        0.1,
+        3.0,
+        0.1,
+    ];
+    for _ in 0..cfg.rounds {
+        for (i, step) in steps.iter_mut().enumerate() {
+            let mut improved = false;
+            for sign in [1.0, -1.0] {
+                let mut q = p;
+                let d = sign * *step;
+                match i {
+                    0 => q.right_heel_strike += d,
+                    1 => q.period_frames += d,
+                    2 => q.pelvis_offset_px[0] += d,
+                    3 => q.pelvis_offset_px[1] += d,
+                    4 => q.hip.offset_deg += d,
+                    5 => q.hip.scale += d,
+                    6 => q.knee.offset_deg += d,
+                    7 => q.knee.scale += d,
+                    8 => q.ankle.offset_deg += d,
+                    _ => q.ankle.scale += d,
+                }
+                clamp_params(&mut q, cfg, track);
+                let sq = model.score(&q, evidence, cfg);
+                if sq > s {
+                    s = sq;
+                    p = q;
+                    improved = true;
+                    break;
+                }
+            }
+            if !improved {
+                *step *= 0.5;
+            }
+        }
+    }
+    (s, p)
 }

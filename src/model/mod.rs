@@ -1,6 +1,10 @@
-//! The gait model: normative joint curves as periodic Hermite splines (and, as it grows, the anthropometric
-//! body, leg widths by Hough and the occlusion model of the paper's "Global Articulated Motion Extraction" and
-//! "Global Leg Shape Extraction").
+//! The gait model (the paper's "Global Articulated Motion Extraction" and "Global Leg Shape Extraction"):
+//! normative joint curves as periodic Hermite splines, Eq. 2 pelvic rotation and Eq. 3 vertical
+//! oscillation, an anthropometric body, leg widths by line Hough (Eq. 4) and the occlusion model (Fig. 6),
+//! fitted to the moving edges of the whole sequence.
+//!
+//! In: [`MotionEdges`] and [`GlobalMotion`]. Out: [`GaitFit`]: the rigid model's per-frame angles and 2-D
+//! joints, the fitted parameters, leg widths and the occlusion model, which initialise the contours.
 
 pub mod body2d;
 pub mod evidence;
@@ -9,3 +13,266 @@ pub mod hermite;
 pub mod hough;
 pub mod normative;
 pub mod occlusion;
+
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use self::body2d::LegWidths;
+use self::evidence::{FrameEvidence, Rect};
+use self::fit::{FitConfig, GaitParams, Leg, Model, RigidFit, RigidFrame, Track};
+use self::hough::{measure_segment, weighted_width, HoughConfig, LinePair, Segment};
+use self::normative::NormativeCurves;
+use self::occlusion::{Occlusion, OcclusionConfig};
+use crate::body::Proportions;
+use crate::global::GlobalMotion;
+use crate::plane::Plane;
+use crate::preprocess::MotionEdges;
+
+/// Settings of the gait model.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Body proportions (Winter's).
+    pub proportions: Proportions,
+    /// Fit settings.
+    pub fit: FitConfig,
+    /// Hough settings.
+    pub hough: HoughConfig,
+    /// Occlusion model settings.
+    pub occlusion: OcclusionConfig,
+}
+
+/// Smoothing of the evidence for the rigid fit, as a fraction of height: 0.01 H (3 px for a 300 px walker)
+/// widens the basin of attraction to about a leg half-width.
+pub const FIT_BLUR: f64 = 0.01;
+/// Half width of the evidence crop around the pelvis, fraction of height: the feet reach about 0.45 H in
+/// front of and behind the pelvis at full stride.
+pub const CROP_HALF_WIDTH: f64 = 0.55;
+/// Half height of the crop, fraction of height, centred a little below the pelvis (head top at -0.47 H,
+/// soles at +0.53 H from the hip joint).
+pub const CROP_HALF_HEIGHT: f64 = 0.56;
+
+/// Why the model could not be fitted.
+#[derive(Debug, Error)]
+pub enum ModelError {
+    /// Too few frames in view for a gait cycle.
+    #[error("the walker is fully in view in only {found} frames, fewer than one gait cycle ({needed:.1} frames); the gait model needs at least one whole cycle")]
+    TooFewFrames {
+        /// Frames in view.
+        found: usize,
+        /// One gait period.
+        needed: f64,
+    },
+    /// The curves could not be loaded.
+    #[error(transparent)]
+    Normative(#[from] normative::NormativeError),
+}
+
+/// The rigid model fitted to a sequence.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GaitFit {
+    /// The walker's track the fit started from.
+    pub track: Track,
+    /// Fitted parameters and scores.
+    pub rigid: RigidFit,
+    /// The rigid model posed in every in-view frame.
+    pub frames: Vec<RigidFrame>,
+    /// Leg widths by Hough (Eq. 4), or the prior where no frame gave a measurement.
+    pub leg_widths_px: LegWidths,
+    /// Frames that gave a Hough width, per level (hip, knee upper, knee lower, ankle).
+    pub hough_frames: [usize; 4],
+    /// The occlusion model.
+    pub occlusion: Occlusion,
+    /// The leg nearer the camera.
+    pub near_leg: Leg,
+}
+
+/// The walker's track for the model: in-view frames and the pelvis centre line without Eq. 3's oscillation
+/// (the model adds its own, phased by the fitted heel strikes).
+pub fn track(global: &GlobalMotion) -> Track {
+    let frames: Vec<&crate::global::GlobalFrame> =
+        global.per_frame.iter().filter(|f| f.in_view).collect();
+    Track {
+        direction: global.direction,
+        height_px: global.height_px,
+        frames: frames.iter().map(|f| f.index).collect(),
+        pelvis_px: frames
+            .iter()
+            .map(|f| [f.pelvis_px[0], f.pelvis_px[1] - f.dy_px])
+            .collect(),
+        period_frames: global.gait.period_frames,
+        heel_strike_frame: global.gait.heel_strike_frame,
+    }
+}
+
+/// Crop rectangles around the walker, one per track frame.
+pub fn crops(track: &Track, width: usize, height: usize) -> Vec<Rect> {
+    let h = track.height_px;
+    track
+        .pelvis_px
+        .iter()
+        .map(|p| {
+            let c = DVec2::new(p[0], p[1] + 0.03 * h);
+            Rect::around(c, CROP_HALF_WIDTH * h, CROP_HALF_HEIGHT * h, width, height)
+        })
+        .collect()
+}
+
+/// Smoothed evidence of the track frames (`blur` as a fraction of height).
+pub fn track_evidence(edges: &MotionEdges, track: &Track, blur: f64) -> Vec<FrameEvidence> {
+    let rects = crops(track, edges.info.width, edges.info.height);
+    let planes: Vec<&Plane<u8>> = track.frames.iter().map(|&i| &edges.strength[i]).collect();
+    let radius = (blur * track.height_px).round() as usize;
+    evidence::build(&planes, &rects, radius)
+}
+
+/// Measures the leg widths by Hough in every frame where a leg is seen whole, combined by Eq. 4.
+fn hough_widths(
+    model: &Model<'_>,
+    params: &GaitParams,
+    raw: &[FrameEvidence],
+    cfg: &HoughConfig,
+) -> (LegWidths, [usize; 4]) {
+    let prior = model.widths;
+    let near = model.near_leg();
+    let per_frame: Vec<[Option<LinePair>; 4]> = (0..model.track.frames.len())
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let f = model.pose(params, k);
+            let ev = &raw[k];
+            let o = DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64);
+            [(Leg::Left, f.left), (Leg::Right, f.right)]
+                .into_iter()
+                .filter(move |(leg, pose)| {
+                    // The far leg only where the occlusion model says it is (almost) wholly visible.
+                    *leg == near
+                        || (0..=10).all(|i| {
+                            let s = f64::from(i) / 10.0;
+                            model.occlusion.far_visibility(pose.phase, s, true) > 0.9
+                                && model.occlusion.far_visibility(pose.phase, s, false) > 0.9
+                        })
+                })
+                .map(move |(_, pose)| {
+                    let j = &pose.joints;
+                    let (hip, knee, ankle) = (
+                        DVec2::from_array(j.hip) - o,
+                        DVec2::from_array(j.knee) - o,
+                        DVec2::from_array(j.ankle) - o,
+                    );
+                    // Two bands per segment (upper and lower half), each measured at its centre.
+                    let band = |a: DVec2, b: DVec2, u0: f64, u1: f64, w: f64| Segment {
+                        a: a + (b - a) * u0,
+                        b: a + (b - a) * u1,
+                        prior_width: w,
+                    };
+                    let segs = [
+                        band(
+                            hip,
+                            knee,
+                            0.0,
+                            0.5,
+                            0.75 * prior.hip + 0.25 * prior.knee_upper,
+                        ),
+                        band(
+                            hip,
+                            knee,
+                            0.5,
+                            1.0,
+                            0.25 * prior.hip + 0.75 * prior.knee_upper,
+                        ),
+                        band(
+                            knee,
+                            ankle,
+                            0.0,
+                            0.5,
+                            0.75 * prior.knee_lower + 0.25 * prior.ankle,
+                        ),
+                        band(
+                            knee,
+                            ankle,
+                            0.5,
+                            1.0,
+                            0.25 * prior.knee_lower + 0.75 * prior.ankle,
+                        ),
+                    ];
+                    segs.map(|s| measure_segment(&ev.plane, &s, cfg))
+                })
+        })
+        .collect();
+    let mut counts = [0usize; 4];
+    let mut m = [0.0f64; 4];
+    let fallback = [
+        0.75 * prior.hip + 0.25 * prior.knee_upper,
+        0.25 * prior.hip + 0.75 * prior.knee_upper,
+        0.75 * prior.knee_lower + 0.25 * prior.ankle,
+        0.25 * prior.knee_lower + 0.75 * prior.ankle,
+    ];
+    for level in 0..4 {
+        let pairs: Vec<LinePair> = per_frame.iter().filter_map(|f| f[level]).collect();
+        counts[level] = pairs.len();
+        m[level] = weighted_width(pairs).unwrap_or(fallback[level]);
+    }
+    // Each band's width is that of its centre (a quarter and three quarters down the segment); extrapolate
+    // linearly to the segment ends.
+    let ends = |a: f64, b: f64| (1.5 * a - 0.5 * b, 1.5 * b - 0.5 * a);
+    let (hip, knee_upper) = ends(m[0], m[1]);
+    let (knee_lower, ankle) = ends(m[2], m[3]);
+    let pos = |v: f64, p: f64| if v > 0.2 * p { v } else { p };
+    (
+        LegWidths {
+            hip: pos(hip, prior.hip),
+            knee_upper: pos(knee_upper, prior.knee_upper),
+            knee_lower: pos(knee_lower, prior.knee_lower),
+            ankle: pos(ankle, prior.ankle),
+        },
+        counts,
+    )
+}
+
+/// Fits the gait model to a sequence's moving edges.
+///
+/// # Errors
+/// If fewer frames than one gait cycle are in view.
+pub fn estimate(
+    edges: &MotionEdges,
+    global: &GlobalMotion,
+    cfg: &ModelConfig,
+) -> Result<GaitFit, ModelError> {
+    let curves = NormativeCurves::embedded();
+    let track = track(global);
+    if (track.frames.len() as f64) < track.period_frames {
+        return Err(ModelError::TooFewFrames {
+            found: track.frames.len(),
+            needed: track.period_frames,
+        });
+    }
+    let occlusion = Occlusion::build(&curves, &cfg.proportions, &cfg.occlusion);
+    let evidence = track_evidence(edges, &track, FIT_BLUR);
+    let mut model = Model::new(&curves, &cfg.proportions, &occlusion, &track);
+    let first = fit::fit(&model, &evidence, &cfg.fit);
+    // Leg widths from the unsmoothed edges, then a refinement with the measured widths.
+    let raw = track_evidence(edges, &track, 0.0);
+    let (widths, hough_frames) = hough_widths(&model, &first.params, &raw, &cfg.hough);
+    drop(raw);
+    model.widths = widths;
+    let (score, params) = fit::refine(&model, &evidence, &cfg.fit, first.params);
+    let rigid = RigidFit {
+        params,
+        score,
+        ..first
+    };
+    let frames = (0..track.frames.len())
+        .map(|k| model.pose(&params, k))
+        .collect();
+    let near_leg = model.near_leg();
+    Ok(GaitFit {
+        rigid,
+        frames,
+        leg_widths_px: widths,
+        hough_frames,
+        occlusion,
+        near_leg,
+        track,
+    })
+}

@@ -1,0 +1,154 @@
+//! Re-estimating the skeletal model from the contours (the paper's second pass) and combining measurement
+//! and model into the final per-frame angles.
+//!
+//! The global model's parameters (phase, period, per-joint offset and amplitude) are re-fitted to the angles
+//! measured from the contours by weighted least squares, each frame weighted by how well its legs are seen,
+//! "relying on the averaging process to eliminate poor contour extractions". The final angle of a leg in a
+//! frame is the measured one where the leg is visible and well supported by edges, and leans on the re-fitted
+//! model where the occlusion model says it is hidden.
+
+use serde::{Deserialize, Serialize};
+
+use super::{ContourFrame, MeasuredLeg};
+use crate::angles::wrap_deg;
+use crate::model::fit::{GaitParams, Model, RigidFrame};
+
+/// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below
+/// it, trust falls linearly to zero at [`SUPPORT_NONE`]. Measured on the synthetic walker: converged
+/// contours on clean edges sit at 0.35-0.6, contours lost in clutter or occlusion below 0.15.
+pub const SUPPORT_FULL: f64 = 0.35;
+/// Edge support below which a measurement is not trusted at all.
+pub const SUPPORT_NONE: f64 = 0.1;
+
+/// Trust in a measured leg, in [0, 1]: visibility times edge support.
+pub fn confidence(m: &MeasuredLeg) -> f64 {
+    let s = ((m.support - SUPPORT_NONE) / (SUPPORT_FULL - SUPPORT_NONE)).clamp(0.0, 1.0);
+    (m.visibility * s).clamp(0.0, 1.0)
+}
+
+/// Final angles of one leg in one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FinalLeg {
+    /// Thigh angle.
+    pub hip_deg: f64,
+    /// Knee flexion.
+    pub knee_deg: f64,
+    /// Ankle dorsiflexion (image-plane).
+    pub ankle_deg: f64,
+    /// Confidence in [0, 1].
+    pub confidence: f64,
+}
+
+fn sq(v: f64) -> f64 {
+    v * v
+}
+
+/// Weighted squared angle error of the model posed with `p` against the measurements.
+fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
+    contours
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let f = model.pose(p, k);
+            [(&f.left, &c.left_measured), (&f.right, &c.right_measured)]
+                .iter()
+                .map(|(m, meas)| {
+                    let w = confidence(meas);
+                    w * (sq(wrap_deg(m.hip_deg - meas.hip_deg))
+                        + sq(wrap_deg(m.knee_deg - meas.knee_deg))
+                        + 0.5 * sq(wrap_deg(m.ankle_deg - meas.ankle_deg)))
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Re-fits the model's parameters to the measured angles (coordinate descent from `start`).
+pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) -> GaitParams {
+    let mut p = start;
+    let mut e = misfit(model, &p, contours);
+    let period = model.track.period_frames;
+    let mut steps = [
+        0.02 * period,
+        0.005 * period,
+        2.0,
+        0.05,
+        2.0,
+        0.05,
+        2.0,
+        0.05,
+    ];
+    for _ in 0..12 {
+        for (i, step) in steps.iter_mut().enumerate() {
+            let mut improved = false;
+            for sign in [1.0, -1.0] {
+                let mut q = p;
+                let d = sign * *step;
+                match i {
+                    0 => q.right_heel_strike += d,
+                    1 => q.period_frames += d,
+                    2 => q.hip.offset_deg += d,
+                    3 => q.hip.scale += d,
+                    4 => q.knee.offset_deg += d,
+                    5 => q.knee.scale += d,
+                    6 => q.ankle.offset_deg += d,
+                    _ => q.ankle.scale += d,
+                }
+                q.period_frames = q.period_frames.clamp(0.85 * period, 1.15 * period);
+                for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
+                    adj.scale = adj.scale.clamp(0.4, 1.8);
+                }
+                let eq = misfit(model, &q, contours);
+                if eq < e {
+                    e = eq;
+                    p = q;
+                    improved = true;
+                    break;
+                }
+            }
+            if !improved {
+                *step *= 0.5;
+            }
+        }
+    }
+    p
+}
+
+/// Final per-frame angles: measurement where trusted, the (re-fitted) model elsewhere, blended by
+/// confidence, then lightly smoothed over time within runs of consecutive frames (a 3-tap binomial filter,
+/// about the smoothing of the 6 Hz low-pass gait labs apply to marker data at 25 fps).
+pub fn combine(model_frames: &[RigidFrame], contours: &[ContourFrame]) -> Vec<[FinalLeg; 2]> {
+    let raw: Vec<[FinalLeg; 2]> = model_frames
+        .iter()
+        .zip(contours)
+        .map(|(f, c)| {
+            [(&f.left, &c.left_measured), (&f.right, &c.right_measured)].map(|(m, meas)| {
+                let w = confidence(meas);
+                FinalLeg {
+                    hip_deg: m.hip_deg + w * wrap_deg(meas.hip_deg - m.hip_deg),
+                    knee_deg: (m.knee_deg + w * wrap_deg(meas.knee_deg - m.knee_deg)).max(0.0),
+                    ankle_deg: m.ankle_deg + w * wrap_deg(meas.ankle_deg - m.ankle_deg),
+                    confidence: w,
+                }
+            })
+        })
+        .collect();
+    let n = raw.len();
+    (0..n)
+        .map(|k| {
+            let prev = (k > 0 && model_frames[k].index == model_frames[k - 1].index + 1)
+                .then(|| raw[k - 1]);
+            let next = (k + 1 < n && model_frames[k + 1].index == model_frames[k].index + 1)
+                .then(|| raw[k + 1]);
+            let mut out = raw[k];
+            for leg in 0..2 {
+                let (a, b) = (prev.unwrap_or(raw[k])[leg], next.unwrap_or(raw[k])[leg]);
+                let c = raw[k][leg];
+                out[leg].hip_deg = 0.25 * a.hip_deg + 0.5 * c.hip_deg + 0.25 * b.hip_deg;
+                out[leg].knee_deg = 0.25 * a.knee_deg + 0.5 * c.knee_deg + 0.25 * b.knee_deg;
+                out[leg].ankle_deg = 0.25 * a.ankle_deg + 0.5 * c.ankle_deg + 0.25 * b.ankle_deg;
+            }
+            out
+        })
+        .collect()
+}
