@@ -13,6 +13,7 @@ struct Row {
     rigid: Evaluation,
     capture: Evaluation,
     prior: Evaluation,
+    diag: String,
 }
 
 fn scene(seed: u64) -> SynthConfig {
@@ -112,6 +113,13 @@ fn run(seed: u64) -> Row {
         rigid: evaluate(&rigid, &truth),
         capture: evaluate(&res.capture, &truth),
         prior: evaluate(&prior_capture(&truth), &truth),
+        diag: format!(
+            "score {:.3}/{:.3} hidden {:.3}/{:.3}",
+            res.gait.rigid.score,
+            res.gait.rigid.alternative_score,
+            res.gait.rigid.hidden_evidence,
+            res.gait.rigid.alternative_hidden_evidence
+        ),
     }
 }
 
@@ -139,13 +147,15 @@ fn capture_beats_the_rigid_model_and_the_prior() {
             )
         };
         println!(
-            "{:<34} {:>22} {:>22} {:>22} {:>7.2} {:>6.2}",
+            "{:<34} {:>22} {:>22} {:>22} {:>7.2} {:>6.2} {:>5} {}",
             r.name,
             f(&r.prior),
             f(&r.rigid),
             f(&r.capture),
             r.capture.joints.median_pct,
-            r.capture.coverage
+            r.capture.coverage,
+            r.capture.legs_swapped,
+            r.diag
         );
     }
 }

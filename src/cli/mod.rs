@@ -22,6 +22,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Capture a walker from a frame folder or video: capture.json plus BVH, glTF, GLB and USD exports
+    Capture(commands::capture::Args),
     /// Show the size, frame rate and length of a frame folder or video
     Info(commands::info::Args),
     /// Score captures against ground truth (per-joint angle RMS, 2-D joint error, coverage, period)
@@ -52,6 +54,7 @@ where
         }
     };
     let result = match cli.command {
+        Command::Capture(a) => commands::capture::run(&a),
         Command::Info(a) => commands::info::run(&a),
         Command::Eval(a) => commands::eval::run(&a),
         Command::Export(a) => commands::export::run(&a),

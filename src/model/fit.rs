@@ -292,6 +292,42 @@ impl<'a> Model<'a> {
     }
 }
 
+impl Model<'_> {
+    /// Mean evidence at the far leg's outline points, each weighted by how hidden the occlusion model says it
+    /// is (1 - visibility).
+    pub fn hidden_evidence(&self, params: &GaitParams, evidence: &[FrameEvidence]) -> f64 {
+        let near = self.near_leg();
+        let n = 16;
+        let (mut s, mut w) = (0.0, 0.0);
+        for k in 0..self.track.frames.len() {
+            let f = self.pose(params, k);
+            let pose = if near == Leg::Right {
+                &f.left
+            } else {
+                &f.right
+            };
+            let (front, back) = leg_outline(&pose.joints, &self.widths, n, self.track.direction);
+            for (side, pts) in [(true, &front), (false, &back)] {
+                for (i, p) in pts.iter().enumerate() {
+                    let hidden = 1.0
+                        - self.occlusion.far_visibility(
+                            pose.phase,
+                            i as f64 / (n - 1) as f64,
+                            side,
+                        );
+                    s += hidden * f64::from(evidence[k].sample(*p));
+                    w += hidden;
+                }
+            }
+        }
+        if w > 0.0 {
+            s / w
+        } else {
+            0.0
+        }
+    }
+}
+
 /// The result of the fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RigidFit {
@@ -303,7 +339,15 @@ pub struct RigidFit {
     pub alternative_score: f64,
     /// Score of the unadapted prior at the fitted phase and period.
     pub prior_score: f64,
+    /// Mean edge evidence at the far leg's hidden points under the chosen labelling (low when right).
+    pub hidden_evidence: f64,
+    /// The same under the other labelling.
+    pub alternative_hidden_evidence: f64,
 }
+
+/// The two leg labellings are decided by occlusion order unless one of them scores below this fraction of
+/// the other on the edges, which means it is another fit, not the same lines with the labels swapped.
+pub const LABEL_SCORE_RATIO: f64 = 0.9;
 
 fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
     let [lo, hi] = cfg.scale_bounds;
@@ -359,7 +403,25 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
         ..best.1
     };
     let (a, b) = rayon::join(|| refine(best.1), || refine(twin));
-    let (winner, other) = if a.0 >= b.0 { (a, b) } else { (b, a) };
+    // Which leg is near: under the right labelling the far leg's hidden points lie inside the near leg,
+    // where there are no edges of their own; under the wrong one they are the near leg's visible edges.
+    // Occlusion order decides, unless one alternative fits the edges clearly worse (another optimum).
+    let (ha, hb) = (
+        model.hidden_evidence(&a.1, evidence),
+        model.hidden_evidence(&b.1, evidence),
+    );
+    let a_first = if a.0 < LABEL_SCORE_RATIO * b.0 {
+        false
+    } else if b.0 < LABEL_SCORE_RATIO * a.0 {
+        true
+    } else {
+        ha <= hb
+    };
+    let (winner, other, hidden, other_hidden) = if a_first {
+        (a, b, ha, hb)
+    } else {
+        (b, a, hb, ha)
+    };
     best = winner;
     let mut params = best.1;
     // Report the heel strike nearest the track's estimate, for readability.
@@ -376,6 +438,8 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
         params,
         score: best.0,
         alternative_score: other.0,
+        hidden_evidence: hidden,
+        alternative_hidden_evidence: other_hidden,
         prior_score: model.score(&prior, evidence, cfg),
     }
 }
