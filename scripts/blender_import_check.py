@@ -16,11 +16,18 @@ For each of ``walk.bvh``, ``walk.glb``, ``walk.gltf`` and ``walk.usda``, in a fr
   every F-curve is keyed at exactly the captured source frames (time code = frame). Blender 5.0.1 does not take
   the scene fps from ``timeCodesPerSecond``; that is printed as a note (validate_usd.py checks the metadata).
 
-Then, at every keyed frame, the world position of every bone head (``armature.matrix_world @ pose_bone.head``)
+At every keyed frame, the world position of every bone head (``armature.matrix_world @ pose_bone.head``)
 must equal the reference joint position (``tests/golden/reference/joints.json``) within 1 mm, after the
 importers' documented Y-up to Z-up conversion (FORMATS.md 1.2, 2.2, 3.4): ``(x, y, z) -> (x, -z, y)``. BVH and
 glTF bake it into the bones; USD puts a +90 degree X rotation on the SkelRoot empty, which ``matrix_world``
 includes.
+
+The imported source camera (glTF and USD) must put every bone head on its reference pixel within 0.01 px
+(``bpy_extras.object_utils.world_to_camera_view`` with the render size from ``camera.json``), so a render from
+that camera lines up with the video. Blender 5.0.1's USD importer sets an orthographic camera's ``ortho_scale``
+to the raw ``horizontalAperture`` and ignores that USD apertures are in tenths of a scene unit (its reader says
+"USD Orthographic cameras have very limited support"), so it comes in 10x too wide; the check requires exactly
+that factor, divides it out, and prints a note (usd-core's camera model is checked in validate_usd.py).
 
 Usage: ``blender_import_check.py [--dir DIR] [--reference joints.json] [--formats bvh,glb,gltf,usd]``; prints
 the maximum error per format and exits 1 when a check fails, naming file, frame and joint.
@@ -40,6 +47,9 @@ import numpy as np
 from gaitcap_reference import GOLDEN, REFERENCE, Y_UP_TO_Z_UP, compare_positions, load_reference, report
 
 TOLERANCE_M = 1e-3
+TOLERANCE_PX = 0.01
+#: Blender 5.0.1 reads a USD orthographic camera's aperture (tenths of a scene unit) as its ortho_scale.
+BLENDER_USD_ORTHO_FACTOR = 10.0
 #: Largest distance of a key from the frame it should be on, in frames.
 KEY_TOLERANCE = 1e-3
 FORMATS = ("bvh", "glb", "gltf", "usd")
@@ -164,6 +174,62 @@ def sample_heads(bpy, arm, frames: dict) -> dict:
     return out
 
 
+def camera_comparison(bpy, label: str, camera: dict, ref, *, ortho_factor: float = 1.0):
+    """Projects the bone heads through the imported camera and compares with the reference pixels.
+
+    Parameters
+    ----------
+    bpy : module
+        Blender's module.
+    label : str
+        Names the file in messages.
+    camera : dict
+        ``camera.json`` (image size, projection).
+    ref : gaitcap_reference.Reference
+        Reference pixels.
+    ortho_factor : float, optional
+        Known factor by which the importer's ``ortho_scale`` is too large; it must match exactly (to 1e-5)
+        and is divided out before projecting.
+
+    Returns
+    -------
+    tuple
+        ``(Comparison, list of error messages)``.
+    """
+    from bpy_extras.object_utils import world_to_camera_view
+
+    label = f"{label}: camera"
+    cams = [o for o in bpy.data.objects if o.type == "CAMERA"]
+    if len(cams) != 1:
+        raise CheckError(f"{label}: expected one imported camera, found {len(cams)}")
+    cam, errs = cams[0], []
+    scene = bpy.context.scene
+    width, height = camera["image_width"], camera["image_height"]
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
+    proj = camera["projection"]
+    if proj["type"] == "orthographic":
+        want_scale = max(width, height) * proj["metres_per_pixel"]
+        if cam.data.type != "ORTHO":
+            errs.append(f"{label} {cam.name} is {cam.data.type}, expected ORTHO")
+        elif abs(cam.data.ortho_scale - want_scale * ortho_factor) > 1e-5 * want_scale * ortho_factor:
+            errs.append(f"{label} {cam.name}: ortho_scale {cam.data.ortho_scale:.6f}, expected "
+                        f"{want_scale * ortho_factor:.6f} ({want_scale:.6f} m x importer factor {ortho_factor:g})")
+        cam.data.ortho_scale /= ortho_factor
+    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    got = {}
+    for index in sorted(ref.frames):
+        scene.frame_set(index)
+        got[index] = {}
+        for pb in arm.pose.bones:
+            uvd = world_to_camera_view(scene, cam, arm.matrix_world @ pb.head)
+            got[index][pb.name] = (uvd.x * width, (1.0 - uvd.y) * height)
+    comparison = compare_positions(label=f"{label} {cam.name} (joints in pixels)", got=got, want=ref.pixels,
+                                   joints=ref.joints, tolerance=TOLERANCE_PX, unit="px", scale=1.0)
+    return comparison, errs
+
+
 def to_blender(ref_frames: dict) -> dict:
     """Reference positions (Y up) in Blender's Z-up axes."""
     return {i: p @ Y_UP_TO_Z_UP.T for i, p in ref_frames.items()}
@@ -197,8 +263,8 @@ def check_bvh(bpy, path: Path, ref, camera: dict) -> tuple:
     errs += key_errors(label, fcurves, range(1, n + 1))
     got = sample_heads(bpy, arm, {s: 1 + s - first for s in sources})
     comparison = compare_positions(label=label, got=got, want=to_blender(ref.bvh_frames), joints=ref.joints,
-                                   tolerance_m=TOLERANCE_M)
-    return comparison, errs, f"fps {fps:g}, frames 1..{n} = source {first}..{first + n - 1}"
+                                   tolerance=TOLERANCE_M)
+    return [comparison], errs, f"fps {fps:g}, frames 1..{n} = source {first}..{first + n - 1}"
 
 
 def check_gltf(bpy, path: Path, ref, camera: dict) -> tuple:
@@ -218,8 +284,10 @@ def check_gltf(bpy, path: Path, ref, camera: dict) -> tuple:
                     f"expected {captured[0]}..{captured[-1]}")
     got = sample_heads(bpy, arm, {s: s for s in captured})
     comparison = compare_positions(label=label, got=got, want=to_blender(ref.frames), joints=ref.joints,
-                                   tolerance_m=TOLERANCE_M)
-    return comparison, errs, f"fps {camera['fps']:g} (set before import), keys on {len(captured)} source frames"
+                                   tolerance=TOLERANCE_M)
+    pixels, cam_errs = camera_comparison(bpy, label, camera, ref)
+    return ([comparison, pixels], errs + cam_errs,
+            f"fps {camera['fps']:g} (set before import), keys on {len(captured)} source frames")
 
 
 def check_usd(bpy, path: Path, ref, camera: dict) -> tuple:
@@ -245,8 +313,12 @@ def check_usd(bpy, path: Path, ref, camera: dict) -> tuple:
                  f"{camera['fps']:g}); set the scene fps by hand")
     got = sample_heads(bpy, arm, {s: s for s in captured})
     comparison = compare_positions(label=label, got=got, want=to_blender(ref.frames), joints=ref.joints,
-                                   tolerance_m=TOLERANCE_M)
-    return comparison, errs, note
+                                   tolerance=TOLERANCE_M)
+    pixels, cam_errs = camera_comparison(bpy, label, camera, ref, ortho_factor=BLENDER_USD_ORTHO_FACTOR)
+    if camera["projection"]["type"] == "orthographic":
+        note += (f"; NOTE: Blender's USD importer made the orthographic camera {BLENDER_USD_ORTHO_FACTOR:g}x too "
+                 f"wide (aperture read as ortho_scale, tenths of a unit ignored); divided out for the pixel check")
+    return [comparison, pixels], errs + cam_errs, note
 
 
 CHECKS = {
@@ -283,7 +355,7 @@ def run(*, directory: Path, reference_path: Path, formats) -> bool:
     for fmt in formats:
         name, fn = CHECKS[fmt]
         try:
-            comparison, errs, note = fn(bpy, directory / name, ref, camera)
+            comparisons, errs, note = fn(bpy, directory / name, ref, camera)
         except CheckError as e:
             print(f"FAIL {e}", flush=True)
             ok = False
@@ -293,7 +365,7 @@ def run(*, directory: Path, reference_path: Path, formats) -> bool:
             ok = False
             continue
         print(f"[{fmt}] {note}", flush=True)
-        passed = report([comparison])
+        passed = report(comparisons)
         for m in errs:
             print(f"FAIL {m}", flush=True)
         ok &= passed and not errs

@@ -38,6 +38,9 @@ class Reference:
         The contiguous frames the BVH is written from (gaps filled by interpolation), same layout.
     filled : set of int
         Source frame indices that are in ``bvh_frames`` only (filled gaps).
+    pixels : dict of int to numpy.ndarray
+        Captured frames: source frame index -> (joints, 2) pixel positions of the joints through the rig's
+        camera (x right, y down, origin at the top-left corner).
     """
 
     fps: float
@@ -45,6 +48,7 @@ class Reference:
     frames: dict
     bvh_frames: dict
     filled: set
+    pixels: dict
 
 
 def load_reference(path: Path = REFERENCE) -> Reference:
@@ -73,6 +77,7 @@ def load_reference(path: Path = REFERENCE) -> Reference:
         frames=table(data["frames"]),
         bvh_frames=table(data["bvh_frames"]),
         filled={int(e["index"]) for e in data["bvh_frames"] if e["filled"]},
+        pixels={int(e["index"]): np.asarray(e["pixel"], dtype=float) for e in data["frames"]},
     )
 
 
@@ -84,10 +89,11 @@ class Comparison:
     ----------
     label : str
         What was compared (file and tool).
-    max_error_m : float
-        Largest joint distance over every frame and joint, metres.
+    max_error : float
+        Largest joint distance over every frame and joint, in the compared quantity's unit (metres for
+        positions, pixels for projections).
     worst : tuple
-        ``(source frame, joint name)`` where ``max_error_m`` occurs.
+        ``(source frame, joint name)`` where ``max_error`` occurs.
     failures : list of str
         One message per frame and joint beyond the tolerance, naming file, frame and joint.
     frames : int
@@ -95,10 +101,12 @@ class Comparison:
     """
 
     label: str
-    max_error_m: float
+    max_error: float
     worst: tuple
     failures: list
     frames: int
+    unit: str = "mm"
+    scale: float = 1e3
 
     @property
     def ok(self) -> bool:
@@ -108,11 +116,13 @@ class Comparison:
     def summary(self) -> str:
         """One line: label, verdict, frames compared and the worst error in millimetres."""
         verdict = "ok" if self.ok else f"FAIL ({len(self.failures)} joint positions beyond tolerance)"
-        return (f"{self.label}: {verdict}; {self.frames} frames, max error {self.max_error_m * 1e3:.4f} mm "
+        return (f"{self.label}: {verdict}; {self.frames} frames, max error {self.max_error * self.scale:.4f} "
+                f"{self.unit} "
                 f"at frame {self.worst[0]} joint {self.worst[1]}")
 
 
-def compare_positions(*, label: str, got: dict, want: dict, joints: list, tolerance_m: float) -> Comparison:
+def compare_positions(*, label: str, got: dict, want: dict, joints: list, tolerance: float,
+                      unit: str = "mm", scale: float = 1e3) -> Comparison:
     """Compares joint positions frame by frame.
 
     Parameters
@@ -125,8 +135,12 @@ def compare_positions(*, label: str, got: dict, want: dict, joints: list, tolera
         Source frame index -> (joints, 3) reference positions.
     joints : list of str
         Joint names in the order of the rows of ``want``.
-    tolerance_m : float
-        Largest allowed distance, metres.
+    tolerance : float
+        Largest allowed distance, metres (or pixels, with ``unit="px", scale=1``).
+    unit : str, optional
+        Unit printed in messages.
+    scale : float, optional
+        Factor from the compared quantity to ``unit`` (1000 for metres shown in millimetres).
 
     Returns
     -------
@@ -151,13 +165,13 @@ def compare_positions(*, label: str, got: dict, want: dict, joints: list, tolera
                 err = float("inf")
             if err > max_err or worst[0] is None:
                 max_err, worst = max(max_err, err), (index, name)
-            if err > tolerance_m:
+            if err > tolerance:
                 failures.append(
                     f"{label}: frame {index} joint {name}: got {np.round(p, 6).tolist()}, "
-                    f"want {np.round(want[index][j], 6).tolist()}, error {err * 1e3:.3f} mm "
-                    f"> {tolerance_m * 1e3:g} mm")
-    return Comparison(label=label, max_error_m=max_err, worst=worst, failures=failures,
-                      frames=sum(1 for i in want if i in got))
+                    f"want {np.round(want[index][j], 6).tolist()}, error {err * scale:.3f} {unit} "
+                    f"> {tolerance * scale:g} {unit}")
+    return Comparison(label=label, max_error=max_err, worst=worst, failures=failures,
+                      frames=sum(1 for i in want if i in got), unit=unit, scale=scale)
 
 
 def report(comparisons, *, max_messages: int = 20) -> bool:

@@ -27,6 +27,8 @@ PY = sys.executable
 SCRIPTS = ROOT / "scripts"
 #: How far the broken copies move a joint, metres (beyond both the 0.1 mm and 1 mm tolerances).
 SHIFT_M = 0.003
+#: How far the broken copies move the source camera, metres (about 5 px at the fixture's 5.8 mm per pixel).
+CAMERA_SHIFT_M = 0.03
 
 
 # --- breaking files ------------------------------------------------------------------------------------------
@@ -106,6 +108,24 @@ def usd_shift_root(path: Path, *, time_code: int, dx_m: float) -> None:
     assert m, f"no time sample {time_code} in {path}"
     text = text[:m.start(2)] + f"{float(m.group(2)) + dx_m:.7g}" + text[m.end(2):]
     path.write_text(text)
+
+
+def usd_move_camera(path: Path, *, dx_m: float) -> None:
+    """Moves the source camera's ``xformOp:translate`` along X (text .usda)."""
+    text = path.read_text()
+    block = text.index('def Camera "SourceCamera"')
+    m = re.compile(r"(double3 xformOp:translate = \()([-0-9.e]+)").search(text, block)
+    assert m, f"no camera translation in {path}"
+    path.write_text(text[:m.start(2)] + f"{float(m.group(2)) + dx_m:.9g}" + text[m.end(2):])
+
+
+def shift_camera(dx_m: float):
+    """An edit that moves the glTF node holding the camera along X."""
+    def edit(doc):
+        node = next(n for n in doc["nodes"] if "camera" in n)
+        t = node.get("translation", [0.0, 0.0, 0.0])
+        node["translation"] = [t[0] + dx_m, t[1], t[2]]
+    return edit
 
 
 def usd_drop(path: Path, *, pattern: str) -> None:
@@ -199,11 +219,28 @@ def cases() -> list:
              [r"walk\.glb \(Blender glTF import\): F-curve pose\.bones\[\"pelvis\"\]\.location\[0\]: 59 keys, "
               r"expected 59 on the captured frames; missing keys at frames \[1\.0,",
               r"walk\.glb \(Blender glTF import\): frame 1 joint pelvis: .*error 1\.4\d+ mm"]),
+        Case("usd: source camera moved 3 cm along X (about 5 px)",
+             lambda d: usd_move_camera(d / "walk.usda", dx_m=CAMERA_SHIFT_M),
+             lambda d: usd + [str(d / "walk.usda")],
+             [r"usd-core camera /Walker/SourceCamera: joints in pixels\): FAIL \(1239 ",
+              r"frame 0 joint pelvis: got \[194\.857\d*, 252\.853\d*\], want \[200\.0, 252\.853\d*\], error 5\.143 px"]),
+        Case("blender: source camera moved 3 cm along X in the GLB and the USD",
+             lambda d: (gltf_json_edit(d / "walk.glb", shift_camera(CAMERA_SHIFT_M)),
+                        usd_move_camera(d / "walk.usda", dx_m=CAMERA_SHIFT_M)),
+             lambda d: blender + ["--dir", str(d), "--formats", "glb,usd"],
+             [r"walk\.glb \(Blender glTF import\): camera source_camera \(joints in pixels\): FAIL \(1239 ",
+              r"walk\.usda \(Blender USD import\): camera SourceCamera \(joints in pixels\): FAIL \(1239 ",
+              r"walk\.glb \(Blender glTF import\): ok; 59 frames"]),
+        Case("three.js: source camera moved 3 cm along X (.glb)",
+             lambda d: gltf_json_edit(d / "walk.glb", shift_camera(CAMERA_SHIFT_M)),
+             lambda d: three + [str(d / "walk.glb"), "--every", "5"],
+             [r"walk\.glb: camera: frame 0 joint pelvis: projects to \[194\.857\d,252\.853\d\] px, want "
+              r"\[200\.0000,252\.853\d\], error 5\.14\d+ px", r"max error 0\.000\d mm .*: max 5\.14\d+ px"]),
         Case("three.js: shin_l moved 3 mm in the rest pose (.glb)",
              lambda d: gltf_json_edit(d / "walk.glb", shift_node("shin_l", SHIFT_M)),
              lambda d: three + [str(d / "walk.glb"), "--every", "5"],
              [rf"walk\.glb: frame 0 \(t=0\.0000 s\) joint shin_l: .*error {mm}",
-              r"FAIL \(36 problems\); 12 frames, 21 bones, max error 3\.000\d mm at frame \d+ joint (shin|foot|toe)_l",
+              r"FAIL \(\d+ problems\); 12 frames, 21 bones, max error 3\.000\d mm at frame \d+ joint (shin|foot|toe)_l",
               r"threejs_check: FAIL"]),
     ]
 

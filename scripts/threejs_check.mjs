@@ -8,7 +8,8 @@
 // - the file loads, has one animation clip, and every joint is a THREE.Bone bound to the skinned mesh's skeleton;
 // - every track of the clip is keyed at exactly the captured source frames' times (index / fps, frame 20 missing);
 // - at the time of every captured frame (mixer.setTime), every bone's world position equals the reference within
-//   1 mm.
+//   1 mm, and projected through the file's camera (three.js's OrthographicCamera/PerspectiveCamera from the glTF
+//   camera) lands on the reference pixel within 0.01 px, in an image of camera.json's size.
 //
 // Usage: node scripts/threejs_check.mjs [FILE.glb] [--reference joints.json] [--every N]
 // Exit 0 when every check passes, 1 when one fails (messages name file, frame and joint), 2 when the browser or
@@ -24,6 +25,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
 const TOLERANCE_M = 1e-3;
 const TIME_TOLERANCE_S = 1e-5;
+const TOLERANCE_PX = 0.01;
 const CHROMIUM = process.env.GAITCAP_CHROMIUM || '/usr/bin/chromium';
 const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
   '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
@@ -62,16 +64,24 @@ window.sampleBones = async (url, times) => {
     action.setLoop(THREE.LoopOnce, 1);
     action.clampWhenFinished = true;  // the last key's time equals the duration: hold it, do not wrap to 0
     const v = new THREE.Vector3();
+    const camera = gltf.cameras[0];
     for (const t of times) {
       action.reset().play();
       mixer.setTime(t);
       scene.updateMatrixWorld(true);
+      if (camera) camera.updateProjectionMatrix();
       const pos = {};
-      for (const [name, bone] of Object.entries(bones)) pos[name] = bone.getWorldPosition(v).toArray();
-      samples.push({ t, pos });
+      const ndc = {};
+      for (const [name, bone] of Object.entries(bones)) {
+        pos[name] = bone.getWorldPosition(v).toArray();
+        if (camera) ndc[name] = v.project(camera).toArray();
+      }
+      samples.push({ t, pos, ndc });
     }
   }
-  return { revision: THREE.REVISION, bones: Object.keys(bones), skinned: skinned.length, skeletonBones, clips, samples };
+  const cameras = gltf.cameras.map((c) => c.type);
+  return { revision: THREE.REVISION, bones: Object.keys(bones), skinned: skinned.length, skeletonBones, clips, samples,
+    cameras };
 };
 window.pageReady = true;
 </script></head><body>gaitcap three.js check</body></html>`;
@@ -101,7 +111,7 @@ function serve(file) {
   return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
 }
 
-function compare(file, ref, result, every) {
+function compare(file, ref, result, every, image) {
   const failures = [];
   const captured = ref.frames.map((f) => f.index);
   const fps = ref.fps;
@@ -122,8 +132,11 @@ function compare(file, ref, result, every) {
       }
     }
   }
+  if (result.cameras.length !== 1) failures.push(`${file}: ${result.cameras.length} cameras, expected the source camera`);
   let max = 0;
   let worst = ['-', '-'];
+  let maxPx = 0;
+  let worstPx = ['-', '-'];
   const sampled = ref.frames.filter((_, k) => k % every === 0);
   result.samples.forEach((s, k) => {
     const frame = sampled[k];
@@ -138,15 +151,28 @@ function compare(file, ref, result, every) {
           `[${got.map((x) => x.toFixed(6))}], want [${want.map((x) => x.toFixed(6))}], error ` +
           `${(err * 1e3).toFixed(3)} mm > ${TOLERANCE_M * 1e3} mm`);
       }
+      const ndc = s.ndc[name];
+      if (!ndc) return;
+      const px = [(ndc[0] + 1) * 0.5 * image.width, (1 - ndc[1]) * 0.5 * image.height];
+      const wantPx = frame.pixel[j];
+      const errPx = Math.hypot(px[0] - wantPx[0], px[1] - wantPx[1]);
+      if (!(errPx <= maxPx)) { maxPx = Number.isFinite(errPx) ? errPx : Infinity; worstPx = [frame.index, name]; }
+      if (!(errPx <= TOLERANCE_PX)) {
+        failures.push(`${file}: camera: frame ${frame.index} joint ${name}: projects to ` +
+          `[${px.map((x) => x.toFixed(4))}] px, want [${wantPx.map((x) => x.toFixed(4))}], error ` +
+          `${errPx.toFixed(4)} px > ${TOLERANCE_PX} px`);
+      }
     });
   });
-  return { failures, max, worst, frames: result.samples.length };
+  return { failures, max, worst, maxPx, worstPx, frames: result.samples.length };
 }
 
 async function main() {
   const args = parseArgs(process.argv.slice(2));
   const file = path.resolve(args.file);
   const ref = JSON.parse(fs.readFileSync(args.reference, 'utf8'));
+  const cam = JSON.parse(fs.readFileSync(path.join(path.dirname(file), 'camera.json'), 'utf8'));
+  const image = { width: cam.image_width, height: cam.image_height };
   const sampled = ref.frames.filter((_, k) => k % args.every === 0);
   const times = sampled.map((f) => f.index / ref.fps);
   const server = await serve(file);
@@ -172,10 +198,11 @@ async function main() {
       return 1;
     }
     const version = await browser.browser()?.version?.() ?? 'chromium';
-    const { failures, max, worst, frames } = compare(file, ref, result, args.every);
+    const { failures, max, worst, maxPx, worstPx, frames } = compare(file, ref, result, args.every, image);
     console.log(`${file} (three.js r${result.revision} GLTFLoader + AnimationMixer in Chromium ${version}): ` +
       `${failures.length ? `FAIL (${failures.length} problems)` : 'ok'}; ${frames} frames, ${result.bones.length} bones, ` +
-      `max error ${(max * 1e3).toFixed(4)} mm at frame ${worst[0]} joint ${worst[1]}`);
+      `max error ${(max * 1e3).toFixed(4)} mm at frame ${worst[0]} joint ${worst[1]}; through the ` +
+      `${result.cameras.join(', ')}: max ${maxPx.toFixed(4)} px at frame ${worstPx[0]} joint ${worstPx[1]}`);
     for (const m of failures.slice(0, 20)) console.error(`  ${m}`);
     if (failures.length > 20) console.error(`  ... and ${failures.length - 20} more`);
     console.log(`threejs_check: ${failures.length ? 'FAIL' : 'PASS'} ${file}`);

@@ -15,21 +15,26 @@ Checks, each failure naming file, frame and joint:
 4. The skinned stick figure: at every keyed time code, ``ComputeSkinnedPoints`` moves each vertex rigidly with
    the joint it is bound to (``inverse(joint world) * point`` equals ``inverse(bind) * geomBind * rest point``)
    within 0.1 mm.
+5. The source camera: usd-core's own camera model (``UsdGeom.Camera.GetCamera().frustum``, apertures in tenths
+   of a scene unit) projects every joint at every keyed frame onto the reference pixel (the rig camera's
+   projection) within 0.01 px, in an image of ``camera.json``'s size.
 
 Usage: ``validate_usd.py [FILE.usda] [--reference joints.json]``; exit 1 on a failed check.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from pxr import Usd, UsdGeom, UsdSkel, UsdValidation, Vt
+from pxr import Gf, Usd, UsdGeom, UsdSkel, UsdValidation, Vt
 
 from gaitcap_reference import GOLDEN, REFERENCE, compare_positions, load_reference, report
 
 TOLERANCE_M = 1e-4
+TOLERANCE_PX = 0.01
 
 
 def matrix(m) -> np.ndarray:
@@ -153,13 +158,54 @@ def check(path: Path, *, reference_path: Path = REFERENCE) -> bool:
         world = query.ComputeJointWorldTransforms(UsdGeom.XformCache(Usd.TimeCode(index)))
         got[index] = {n: matrix(m)[3, :3] for n, m in zip(names, world)}
     comparison = compare_positions(label=f"{path} (usd-core UsdSkel joint world transforms)", got=got,
-                                   want=ref.frames, joints=ref.joints, tolerance_m=TOLERANCE_M)
+                                   want=ref.frames, joints=ref.joints, tolerance=TOLERANCE_M)
     problems += skinning_errors(path, cache, root, query, keyed)
+    camera_check = camera_comparison(path, stage, got, ref)
+    if isinstance(camera_check, str):
+        problems.append(camera_check)
+        camera_check = None
 
-    ok = report([comparison]) and not problems
+    ok = report([c for c in (comparison, camera_check) if c is not None]) and not problems
     for m in problems:
         print(f"FAIL {m}")
     return ok
+
+
+def camera_comparison(path: Path, stage: Usd.Stage, joints_world: dict, ref):
+    """Projects the joints read back from the file through the file's camera, as usd-core models it.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file; its folder holds ``camera.json`` (image size).
+    stage : pxr.Usd.Stage
+        The opened stage.
+    joints_world : dict of int to dict of str to numpy.ndarray
+        Source frame -> joint -> world position read back from the file.
+    ref : gaitcap_reference.Reference
+        Reference pixels.
+
+    Returns
+    -------
+    gaitcap_reference.Comparison or str
+        The pixel comparison, or a failure message when there is no single camera.
+    """
+    cameras = [UsdGeom.Camera(p) for p in stage.Traverse() if p.IsA(UsdGeom.Camera)]
+    if len(cameras) != 1:
+        return f"{path}: expected one camera (the source camera), found {len(cameras)}"
+    info = json.loads((path.parent / "camera.json").read_text())
+    width, height = info["image_width"], info["image_height"]
+    got = {}
+    for index, joints in joints_world.items():
+        frustum = cameras[0].GetCamera(Usd.TimeCode(index)).frustum
+        # The apertures give the window (metres = tenths of a unit x 0.1); NDC [-1, 1] spans the image.
+        view_proj = frustum.ComputeViewMatrix() * frustum.ComputeProjectionMatrix()
+        got[index] = {}
+        for name, p in joints.items():
+            ndc = view_proj.Transform(Gf.Vec3d(*p))
+            got[index][name] = ((ndc[0] + 1.0) * 0.5 * width, (1.0 - ndc[1]) * 0.5 * height)
+    return compare_positions(label=f"{path} (usd-core camera {cameras[0].GetPath()}: joints in pixels)", got=got,
+                             want=ref.pixels, joints=ref.joints, tolerance=TOLERANCE_PX, unit="px", scale=1.0)
 
 
 def skinning_errors(path: Path, cache, root, query, times) -> list:
