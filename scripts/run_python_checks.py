@@ -4,8 +4,9 @@
 Each check is a command; its exit status decides pass or fail. The last line reads
 ``python: N passed, N failed``.
 
-The export checks open the golden export (``tests/golden/normative``) in the tools users open it in and compare
-with the reference joint positions written by ``tests/reference_joints.rs``:
+The export checks open the golden export (``tests/golden/normative``, and a right-to-left case in
+``tests/golden/reference/rtl``) in the tools users open them in and compare with the reference joint positions
+written by ``tests/reference_joints.rs``:
 
 - the Khronos glTF-Validator (``scripts/validate_gltf.js``),
 - usd-core's UsdValidation and a UsdSkel read-back (``scripts/validate_usd.py``),
@@ -29,18 +30,27 @@ ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
 NODE = os.environ.get("GAITCAP_NODE") or shutil.which("node") or "node"
 GOLDEN = "tests/golden/normative"
+#: Second case, a right-to-left walker with two frames left out (exports and joints.json, tests/reference_joints.rs).
+RTL = "tests/golden/reference/rtl"
 
 CHECKS = [
     ("synthetic truth of the bundled samples",
      [PY, "scripts/check_truth.py", "samples/synth-plain", "samples/synth-clutter"]),
-    ("glTF-Validator: walk.gltf and walk.glb have 0 errors and 0 warnings",
-     [NODE, "scripts/validate_gltf.js", f"{GOLDEN}/walk.gltf", f"{GOLDEN}/walk.glb"]),
-    ("usd-core: UsdValidation, stage metadata and UsdSkel read-back of walk.usda",
+    ("glTF-Validator: walk.gltf and walk.glb have 0 errors and 0 warnings (normative and rtl)",
+     [NODE, "scripts/validate_gltf.js", f"{GOLDEN}/walk.gltf", f"{GOLDEN}/walk.glb", f"{RTL}/walk.gltf",
+      f"{RTL}/walk.glb"]),
+    ("usd-core: UsdValidation, stage metadata and UsdSkel read-back of walk.usda (normative)",
      [PY, "scripts/validate_usd.py", f"{GOLDEN}/walk.usda"]),
-    ("Blender 5.0.1: BVH, GLB, glTF and USD imports match the reference joints",
+    ("usd-core: UsdValidation, stage metadata and UsdSkel read-back of walk.usda (rtl)",
+     [PY, "scripts/validate_usd.py", f"{RTL}/walk.usda", "--reference", f"{RTL}/joints.json"]),
+    ("Blender 5.0.1: BVH, GLB, glTF and USD imports match the reference joints (normative)",
      [PY, "scripts/blender_import_check.py", "--dir", GOLDEN]),
-    ("three.js in headless Chromium: walk.glb bones match the reference joints",
+    ("Blender 5.0.1: BVH, GLB, glTF and USD imports match the reference joints (rtl)",
+     [PY, "scripts/blender_import_check.py", "--dir", RTL, "--reference", f"{RTL}/joints.json"]),
+    ("three.js in headless Chromium: walk.glb bones match the reference joints (normative)",
      [NODE, "scripts/threejs_check.mjs", f"{GOLDEN}/walk.glb"]),
+    ("three.js in headless Chromium: walk.glb bones match the reference joints (rtl)",
+     [NODE, "scripts/threejs_check.mjs", f"{RTL}/walk.glb", "--reference", f"{RTL}/joints.json"]),
     ("export checks fail on deliberately broken exports",
      [PY, "scripts/self_test_checks.py"]),
 ]

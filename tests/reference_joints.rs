@@ -9,17 +9,47 @@
 //!   by interpolation, `filled = true`).
 //!
 //! It lives beside, not inside, `tests/golden/normative`, whose file list `export_golden` compares with a
-//! fresh export. Regenerate it after an intended change with `REGENERATE=1 cargo test --test
-//! reference_joints`.
+//! fresh export. `tests/golden/reference/rtl/` holds a second case, a right-to-left walker with two frames
+//! left out: its exports (`walk.*`, `camera.json`) and its `joints.json`. Regenerate them after an intended
+//! change with `REGENERATE=1 cargo test --test reference_joints`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use gaitcap::capture::Capture;
+use gaitcap::export::{write_all, ExportConfig};
 use gaitcap::exporters::{Camera, Motion, Skeleton};
+use gaitcap::output::Overwrite;
 use gaitcap::rig::{self, fixture::normative_capture, RigConfig};
 
-fn reference_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/reference/joints.json")
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/reference")
+}
+
+fn regenerate() -> bool {
+    std::env::var_os("REGENERATE").is_some()
+}
+
+/// Checks the shape of a reference file (21 joints, `frames` captured and `bvh_frames` contiguous).
+fn check_shape(json: &str, captured: usize, contiguous: usize) {
+    let v: serde_json::Value = serde_json::from_str(json).expect("valid JSON");
+    assert_eq!(v["frames"].as_array().unwrap().len(), captured);
+    assert_eq!(v["bvh_frames"].as_array().unwrap().len(), contiguous);
+    assert_eq!(v["joints"].as_array().unwrap().len(), 21);
+}
+
+/// Compares `want` with the stored file `path`, after writing it there first under `REGENERATE=1`.
+fn assert_stored(path: &Path, want: &[u8]) {
+    if regenerate() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, want).unwrap();
+    }
+    let stored = std::fs::read(path).unwrap_or_default();
+    assert!(
+        stored == want,
+        "{} differs from what the code writes now; if intended, run REGENERATE=1 cargo test --test reference_joints",
+        path.display()
+    );
 }
 
 /// The frames of `motion` as JSON objects, one per line block; `captured` lists the source frames that
@@ -61,9 +91,63 @@ fn frames_json(
     out.push_str("  ]");
 }
 
-fn reference_json() -> String {
-    let capture = normative_capture(1, 60, &[20]);
-    let rig = rig::build(&capture, &RigConfig::default()).unwrap();
+/// Largest distance (pixels), over the captured frames, between each measured joint of the rig projected through
+/// its camera and the capture's 2-D joint it was made from.
+fn worst_reprojection(capture: &Capture) -> Vec<(String, f32)> {
+    let rig = rig::build(capture, &RigConfig::default()).unwrap();
+    let s = &rig.skeleton;
+    let pairs = [
+        ("pelvis", None, None),
+        ("thigh_l", Some("left"), Some("hip")),
+        ("shin_l", Some("left"), Some("knee")),
+        ("foot_l", Some("left"), Some("ankle")),
+        ("thigh_r", Some("right"), Some("hip")),
+        ("shin_r", Some("right"), Some("knee")),
+        ("foot_r", Some("right"), Some("ankle")),
+    ];
+    let mut out = Vec::new();
+    for (joint, side, point) in pairs {
+        let j = s.find(joint).unwrap();
+        let mut worst = 0.0f32;
+        for (k, f) in capture.per_frame.iter().enumerate() {
+            let px = rig.camera.project(s.world_positions(&rig.motion, k)[j]);
+            let want = match (side, point) {
+                (Some(side), Some(point)) => {
+                    let leg = if side == "left" {
+                        &f.legs.left
+                    } else {
+                        &f.legs.right
+                    };
+                    let jp = &leg.joints_px;
+                    match point {
+                        "hip" => jp.hip,
+                        "knee" => jp.knee,
+                        _ => jp.ankle,
+                    }
+                }
+                _ => f.pelvis_px,
+            };
+            worst = worst
+                .max(((px.x - want[0] as f32).powi(2) + (px.y - want[1] as f32).powi(2)).sqrt());
+        }
+        out.push((joint.to_string(), worst));
+    }
+    out
+}
+
+/// The reference pixels are anchored to the capture, not to the exporters: the rig's camera puts the pelvis,
+/// hips, knees and ankles of the reference skeleton on the capture's 2-D joints.
+fn assert_reprojects_onto_capture(capture: &Capture) {
+    for (joint, worst) in worst_reprojection(capture) {
+        assert!(
+            worst < 0.01,
+            "{joint} projects {worst} px away from the capture's 2-D joint"
+        );
+    }
+}
+
+fn reference_json(capture: &Capture, source: &str) -> String {
+    let rig = rig::build(capture, &RigConfig::default()).unwrap();
     let names: Vec<String> = rig
         .skeleton
         .joints()
@@ -79,7 +163,7 @@ fn reference_json() -> String {
     let captured = rig.motion.frame_indices.clone();
     let mut s = String::from("{\n");
     s += "  \"format\": \"gaitcap.reference_joints\",\n  \"version\": 1,\n";
-    s += "  \"source\": \"tests/golden/normative (normative_capture(1, 60, &[20]), RigConfig::default())\",\n";
+    let _ = writeln!(s, "  \"source\": \"{source}\",");
     s += "  \"units\": \"metres, Y up; pixels x right, y down\",\n";
     let _ = writeln!(s, "  \"fps\": {:.6},", rig.motion.fps);
     let _ = writeln!(s, "  \"joints\": [{}],", names.join(", "));
@@ -100,21 +184,56 @@ fn reference_json() -> String {
 
 #[test]
 fn reference_joints_match_the_stored_file() {
-    let json = reference_json();
-    // It must be valid JSON with the expected shape.
-    let v: serde_json::Value = serde_json::from_str(&json).expect("valid JSON");
-    assert_eq!(v["frames"].as_array().unwrap().len(), 59);
-    assert_eq!(v["bvh_frames"].as_array().unwrap().len(), 60);
-    assert_eq!(v["joints"].as_array().unwrap().len(), 21);
-    let path = reference_path();
-    if std::env::var_os("REGENERATE").is_some() {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, &json).unwrap();
-    }
-    let stored = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        stored == json,
-        "{} differs from the reference computed now; if intended, run REGENERATE=1 cargo test --test reference_joints",
-        path.display()
+    let capture = normative_capture(1, 60, &[20]);
+    let json = reference_json(
+        &capture,
+        "tests/golden/normative (normative_capture(1, 60, &[20]), RigConfig::default())",
     );
+    check_shape(&json, 59, 60);
+    assert_reprojects_onto_capture(&capture);
+    assert_stored(&reference_dir().join("joints.json"), json.as_bytes());
+}
+
+/// A right-to-left walker (direction -1, camera on -Z turned half a turn about Y) with two frames left out,
+/// exported with the default configuration into `tests/golden/reference/rtl`, with its reference joints: a
+/// second case for the tool checks, on the code paths a left-to-right walk does not take.
+#[test]
+fn right_to_left_exports_and_reference_match_the_stored_files() {
+    let capture = normative_capture(-1, 40, &[7, 30]);
+    let rig = rig::build(&capture, &RigConfig::default()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    write_all(
+        tmp.path(),
+        &rig,
+        &capture,
+        &ExportConfig::default(),
+        Overwrite::Refuse,
+    )
+    .unwrap();
+    let dir = reference_dir().join("rtl");
+    let mut names: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    for name in &names {
+        assert_stored(
+            &dir.join(name),
+            &std::fs::read(tmp.path().join(name)).unwrap(),
+        );
+    }
+    let json = reference_json(
+        &capture,
+        "tests/reference_joints.rs (normative_capture(-1, 40, &[7, 30]), RigConfig::default())",
+    );
+    check_shape(&json, 38, 40);
+    assert_reprojects_onto_capture(&capture);
+    assert_stored(&dir.join("joints.json"), json.as_bytes());
+    let mut stored: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "joints.json")
+        .collect();
+    stored.sort();
+    assert_eq!(stored, names, "file list of {}", dir.display());
 }
