@@ -11,6 +11,7 @@ use crate::capture::{
     CAPTURE_VERSION,
 };
 use crate::contour::reestimate::{combine, refit, FinalLeg};
+use crate::contour::track::{track, TrackConfig, TrackInput};
 use crate::contour::{self, ContourConfig, ContourFrame, ContourInput};
 use crate::global::{self, GlobalConfig, GlobalError, GlobalMotion};
 use crate::io::Sequence;
@@ -38,6 +39,8 @@ pub struct PipelineConfig {
     pub model: ModelConfig,
     /// Contours.
     pub contour: ContourConfig,
+    /// Per-frame pose tracking between the model and the contours.
+    pub track: TrackConfig,
 }
 
 /// Default walker height when none is given (`CONVENTIONS.md`).
@@ -51,6 +54,7 @@ impl Default for PipelineConfig {
             global: GlobalConfig::default(),
             model: ModelConfig::default(),
             contour: ContourConfig::default(),
+            track: TrackConfig::default(),
         }
     }
 }
@@ -112,7 +116,7 @@ pub struct Outputs {
     pub global: GlobalMotion,
     /// Rigid model fit.
     pub gait: GaitFit,
-    /// The rigid model after the re-estimation from the first contour pass.
+    /// The tracked poses after the re-estimation from the first contour pass (the second pass's start).
     pub refit_frames: Vec<RigidFrame>,
     /// Second-pass contours.
     pub contours: Vec<ContourFrame>,
@@ -151,6 +155,7 @@ pub fn run(
     );
     m.widths = gait.leg_widths_px;
     let evidence = model::track_evidence(&edges, &gait.track, SNAKE_BLUR);
+    let fit_evidence = model::track_evidence(&edges, &gait.track, model::FIT_BLUR);
     fn input<'a>(
         evidence: &'a [crate::model::evidence::FrameEvidence],
         frames: &'a [RigidFrame],
@@ -168,13 +173,30 @@ pub fn run(
             proportions: cfg.model.proportions,
         }
     }
+    let tracking = |frames: &[RigidFrame]| {
+        track(
+            &TrackInput {
+                evidence: &fit_evidence,
+                frames,
+                widths: gait.leg_widths_px,
+                geometry: LegGeometry::new(&cfg.model.proportions, gait.track.height_px),
+                occlusion: &gait.occlusion,
+                near: gait.near_leg,
+                direction: gait.track.direction,
+            },
+            &cfg.track,
+        )
+    };
     progress(Stage::Contours1);
-    let first = contour::adapt(&input(&evidence, &gait.frames, &gait, cfg), &cfg.contour);
+    let tracked = tracking(&gait.frames);
+    let first = contour::adapt(&input(&evidence, &tracked, &gait, cfg), &cfg.contour);
+    // The paper's second pass: re-estimate the skeletal model from the contours, then adapt again.
     let params = refit(&m, gait.rigid.params, &first);
-    let refit_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
+    let model_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
         .map(|k| m.pose(&params, k))
         .collect();
     progress(Stage::Contours2);
+    let refit_frames = tracking(&model_frames);
     let contours = contour::adapt(&input(&evidence, &refit_frames, &gait, cfg), &cfg.contour);
     progress(Stage::Assemble);
     let finals = combine(&refit_frames, &contours);

@@ -15,6 +15,7 @@
 
 pub mod greedy;
 pub mod reestimate;
+pub mod track;
 
 use glam::DVec2;
 use rayon::prelude::*;

@@ -299,7 +299,7 @@ impl Model<'_> {
         let near = self.near_leg();
         let n = 16;
         let (mut s, mut w) = (0.0, 0.0);
-        for k in 0..self.track.frames.len() {
+        for (k, ev) in evidence.iter().enumerate().take(self.track.frames.len()) {
             let f = self.pose(params, k);
             let pose = if near == Leg::Right {
                 &f.left
@@ -315,7 +315,7 @@ impl Model<'_> {
                             i as f64 / (n - 1) as f64,
                             side,
                         );
-                    s += hidden * f64::from(evidence[k].sample(*p));
+                    s += hidden * f64::from(ev.sample(*p));
                     w += hidden;
                 }
             }

@@ -1,0 +1,329 @@
+//! Per-frame leg poses by dynamic programming over the whole sequence: the local rigid adaptation that
+//! hands the snakes a start close enough to the walker.
+//!
+//! The paper warns that the snakes "will get stuck in local minima" when "the initial model is not accurate
+//! enough for the observed motion". The global model shares one curve shape between both legs and every
+//! cycle, so a walker whose knee swings 20 deg further than the norm starts the snakes 20 deg off. Here each
+//! leg's thigh and knee angles are offset from the model in every frame, on a grid, to the offsets that best
+//! lay the leg's outline on the edges (the far leg's hidden points weighted down by the occlusion model),
+//! subject to smooth change between frames; the best sequence of offsets is found exactly by Viterbi
+//! dynamic programming. The foot's angle is then tracked the same way from the sole's edges.
+
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::model::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
+use crate::model::evidence::FrameEvidence;
+use crate::model::fit::{Leg, LegPose, RigidFrame};
+use crate::model::occlusion::Occlusion;
+
+/// Settings of the pose tracking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackConfig {
+    /// Thigh-angle offsets searched: +- this many degrees about the model.
+    pub hip_range_deg: f64,
+    /// Thigh-angle grid step, degrees.
+    pub hip_step_deg: f64,
+    /// Knee-angle offsets searched: +- this many degrees (the knee departs from the norm the most).
+    pub knee_range_deg: f64,
+    /// Knee grid step, degrees.
+    pub knee_step_deg: f64,
+    /// Foot-angle offsets searched: +- this many degrees.
+    pub ankle_range_deg: f64,
+    /// Foot grid step, degrees.
+    pub ankle_step_deg: f64,
+    /// Cost of a change of offset between consecutive frames, per squared degree, in units of mean edge
+    /// evidence (0..1): a 4 deg jump costs as much as 0.02 of evidence.
+    pub smoothness: f64,
+    /// Pull towards the model, per squared degree of offset, to break ties where the image says nothing.
+    pub prior: f64,
+    /// Outline points per side.
+    pub points: usize,
+}
+
+impl Default for TrackConfig {
+    fn default() -> Self {
+        Self {
+            hip_range_deg: 12.0,
+            hip_step_deg: 1.5,
+            knee_range_deg: 30.0,
+            knee_step_deg: 2.0,
+            ankle_range_deg: 24.0,
+            ankle_step_deg: 2.0,
+            smoothness: 0.02 / 16.0,
+            prior: 0.0001,
+            points: 12,
+        }
+    }
+}
+
+fn grid(range: f64, step: f64) -> Vec<f64> {
+    let n = (range / step).round() as i32;
+    (-n..=n).map(|i| f64::from(i) * step).collect()
+}
+
+/// Viterbi over frames: `data[k][s]` is the score of state `s` at frame `k` (higher is better),
+/// `states[s]` its offset vector; transitions cost `smoothness * |d - d'|^2`. Runs restart where frames are
+/// not consecutive (`breaks[k]` true when frame k does not follow frame k-1).
+fn viterbi(
+    data: &[Vec<f64>],
+    states: &[[f64; 2]],
+    weights: [f64; 2],
+    smoothness: f64,
+    breaks: &[bool],
+) -> Vec<usize> {
+    let n = states.len();
+    let trans: Vec<f64> = (0..n * n)
+        .map(|i| {
+            let (a, b) = (states[i / n], states[i % n]);
+            smoothness * (weights[0] * (a[0] - b[0]).powi(2) + weights[1] * (a[1] - b[1]).powi(2))
+        })
+        .collect();
+    let mut acc: Vec<Vec<f64>> = Vec::with_capacity(data.len());
+    let mut back: Vec<Vec<usize>> = Vec::with_capacity(data.len());
+    for (k, d) in data.iter().enumerate() {
+        if k == 0 || breaks[k] {
+            acc.push(d.clone());
+            back.push((0..n).collect());
+            continue;
+        }
+        let prev = &acc[k - 1];
+        let (row, from): (Vec<f64>, Vec<usize>) = (0..n)
+            .into_par_iter()
+            .map(|s| {
+                let mut best = (f64::MIN, 0);
+                for (p, pv) in prev.iter().enumerate() {
+                    let v = pv - trans[p * n + s];
+                    if v > best.0 {
+                        best = (v, p);
+                    }
+                }
+                (best.0 + d[s], best.1)
+            })
+            .unzip();
+        acc.push(row);
+        back.push(from);
+    }
+    let mut path = vec![0; data.len()];
+    let mut k = data.len();
+    while k > 0 {
+        k -= 1;
+        // End of a run: take its best state; inside a run: follow the back pointer.
+        let end = k + 1 == data.len() || breaks[k + 1];
+        path[k] = if end {
+            acc[k]
+                .iter()
+                .enumerate()
+                .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b })
+                .0
+        } else {
+            back[k + 1][path[k + 1]]
+        };
+    }
+    path
+}
+
+/// What the tracker needs.
+pub struct TrackInput<'a> {
+    /// Smoothed evidence per frame.
+    pub evidence: &'a [FrameEvidence],
+    /// The model's pose per frame.
+    pub frames: &'a [RigidFrame],
+    /// Leg widths.
+    pub widths: LegWidths,
+    /// Segment lengths.
+    pub geometry: LegGeometry,
+    /// Occlusion model.
+    pub occlusion: &'a Occlusion,
+    /// The near leg.
+    pub near: Leg,
+    /// Walking direction.
+    pub direction: i8,
+}
+
+fn pose_mut(f: &mut RigidFrame, leg: Leg) -> &mut LegPose {
+    match leg {
+        Leg::Left => &mut f.left,
+        Leg::Right => &mut f.right,
+    }
+}
+
+fn pose(f: &RigidFrame, leg: Leg) -> &LegPose {
+    match leg {
+        Leg::Left => &f.left,
+        Leg::Right => &f.right,
+    }
+}
+
+/// Tracks both legs through the sequence; returns the frames with the tracked angles and joints.
+pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
+    let n = cfg.points;
+    let dir = input.direction;
+    let breaks: Vec<bool> = (0..input.frames.len())
+        .map(|k| k == 0 || input.frames[k].index != input.frames[k - 1].index + 1)
+        .collect();
+    let mut out = input.frames.to_vec();
+    for leg in [Leg::Left, Leg::Right] {
+        let far = leg != input.near;
+        // Thigh and knee.
+        let states: Vec<[f64; 2]> = grid(cfg.hip_range_deg, cfg.hip_step_deg)
+            .into_iter()
+            .flat_map(|h| {
+                grid(cfg.knee_range_deg, cfg.knee_step_deg)
+                    .into_iter()
+                    .map(move |k| [h, k])
+            })
+            .collect();
+        let data: Vec<Vec<f64>> = input
+            .frames
+            .par_iter()
+            .zip(input.evidence.par_iter())
+            .map(|(f, ev)| {
+                let p = pose(f, leg);
+                let hip = DVec2::from_array(p.joints.hip);
+                let vis: Vec<(f64, f64)> = (0..n)
+                    .map(|i| {
+                        let s = i as f64 / (n - 1) as f64;
+                        if far {
+                            (
+                                input.occlusion.far_visibility(p.phase, s, true),
+                                input.occlusion.far_visibility(p.phase, s, false),
+                            )
+                        } else {
+                            (1.0, 1.0)
+                        }
+                    })
+                    .collect();
+                let wsum: f64 = vis.iter().map(|v| v.0 + v.1).sum::<f64>().max(1e-9);
+                let norm = f64::from(ev.max.max(1e-6));
+                states
+                    .iter()
+                    .map(|[dh, dk]| {
+                        let knee = (p.knee_deg + dk).max(0.0);
+                        let j = leg_joints(
+                            hip,
+                            p.hip_deg + dh,
+                            knee,
+                            p.ankle_deg,
+                            &input.geometry,
+                            dir,
+                        );
+                        let (front, back) = leg_outline(&j, &input.widths, n, dir);
+                        let e: f64 = (0..n)
+                            .map(|i| {
+                                vis[i].0 * f64::from(ev.sample(front[i]))
+                                    + vis[i].1 * f64::from(ev.sample(back[i]))
+                            })
+                            .sum();
+                        e / wsum / norm - cfg.prior * (dh * dh + 0.25 * dk * dk)
+                    })
+                    .collect()
+            })
+            .collect();
+        let path = viterbi(&data, &states, [1.0, 0.25], cfg.smoothness, &breaks);
+        for (k, f) in out.iter_mut().enumerate() {
+            let [dh, dk] = states[path[k]];
+            let p = pose_mut(f, leg);
+            p.hip_deg += dh;
+            p.knee_deg = (p.knee_deg + dk).max(0.0);
+        }
+        // Foot, given the tracked leg.
+        let ankles: Vec<[f64; 2]> = grid(cfg.ankle_range_deg, cfg.ankle_step_deg)
+            .into_iter()
+            .map(|a| [a, 0.0])
+            .collect();
+        let data: Vec<Vec<f64>> = out
+            .par_iter()
+            .zip(input.evidence.par_iter())
+            .map(|(f, ev)| {
+                let p = pose(f, leg);
+                let hip = DVec2::from_array(p.joints.hip);
+                let norm = f64::from(ev.max.max(1e-6));
+                let w = if far { 0.5 } else { 1.0 };
+                ankles
+                    .iter()
+                    .map(|[da, _]| {
+                        let j = leg_joints(
+                            hip,
+                            p.hip_deg,
+                            p.knee_deg,
+                            p.ankle_deg + da,
+                            &input.geometry,
+                            dir,
+                        );
+                        let (heel, toe, ankle) = (
+                            DVec2::from_array(j.heel),
+                            DVec2::from_array(j.toe),
+                            DVec2::from_array(j.ankle),
+                        );
+                        let mut s = 0.0;
+                        for i in 0..7 {
+                            let u = f64::from(i) / 6.0;
+                            s += f64::from(ev.sample(heel + (toe - heel) * u));
+                            s += 0.5 * f64::from(ev.sample(ankle + (toe - ankle) * u));
+                        }
+                        w * s / 10.5 / norm - cfg.prior * da * da
+                    })
+                    .collect()
+            })
+            .collect();
+        let path = viterbi(&data, &ankles, [1.0, 0.0], cfg.smoothness, &breaks);
+        for (k, f) in out.iter_mut().enumerate() {
+            let da = ankles[path[k]][0];
+            let p = pose_mut(f, leg);
+            p.ankle_deg += da;
+            let hip = DVec2::from_array(p.joints.hip);
+            p.joints = leg_joints(
+                hip,
+                p.hip_deg,
+                p.knee_deg,
+                p.ankle_deg,
+                &input.geometry,
+                dir,
+            );
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viterbi_follows_the_data_but_not_an_outlier() {
+        let states: Vec<[f64; 2]> = (0..5).map(|i| [f64::from(i), 0.0]).collect();
+        // True path 0,1,2,3,4 with an outlier frame that prefers state 0 weakly.
+        let mut data: Vec<Vec<f64>> = (0..5)
+            .map(|k| (0..5).map(|s| if s == k { 1.0 } else { 0.0 }).collect())
+            .collect();
+        data[2] = vec![0.3, 0.0, 0.2, 0.0, 0.0];
+        let path = viterbi(
+            &data,
+            &states,
+            [1.0, 0.0],
+            0.2,
+            &[true, false, false, false, false],
+        );
+        assert_eq!(path, vec![0, 1, 2, 3, 4]);
+        // Without smoothness the outlier wins.
+        let path = viterbi(
+            &data,
+            &states,
+            [1.0, 0.0],
+            0.0,
+            &[true, false, false, false, false],
+        );
+        assert_eq!(path[2], 0);
+        // A break restarts: no smoothness across it.
+        let path = viterbi(
+            &data,
+            &states,
+            [1.0, 0.0],
+            0.2,
+            &[true, false, true, false, false],
+        );
+        assert_eq!(path[2], 0);
+    }
+}
