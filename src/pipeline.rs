@@ -11,14 +11,14 @@ use crate::capture::{
     CAPTURE_VERSION,
 };
 use crate::contour::reestimate::{combine, refit, FinalLeg};
-use crate::contour::track::{track, TrackConfig, TrackInput};
+use crate::contour::track::{hidden_evidence, track, TrackConfig, TrackInput};
 use crate::contour::{self, ContourConfig, ContourFrame, ContourInput};
 use crate::global::{self, GlobalConfig, GlobalError, GlobalMotion};
 use crate::io::Sequence;
 use crate::model::body2d::{hip_positions, leg_joints, LegGeometry};
-use crate::model::fit::{Model, RigidFrame};
+use crate::model::fit::{Model, RigidFit, RigidFrame};
 use crate::model::normative::NormativeCurves;
-use crate::model::{self, GaitFit, ModelConfig, ModelError};
+use crate::model::{self, GaitFit, Labelling, ModelConfig, ModelError};
 use crate::preprocess::{self, MotionEdges, PreprocessConfig, PreprocessError};
 
 /// Smoothing of the evidence the snakes see (Eq. 7's "smoothed edge intensity"), fraction of height:
@@ -188,10 +188,35 @@ pub fn run(
         )
     };
     progress(Stage::Contours1);
-    let tracked = tracking(&gait.frames);
+    // Which leg is near, by occlusion order on the tracked poses: track both labellings (the model's and
+    // the same lines half a cycle on, legs swapped) and keep the one whose far leg is hidden where the legs
+    // overlap.
+    let mut tracked = tracking(&gait.frames);
+    let mut swapped_params = gait.rigid.params;
+    swapped_params.right_heel_strike += 0.5 * swapped_params.period_frames;
+    let swapped_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
+        .map(|k| m.pose(&swapped_params, k))
+        .collect();
+    let tracked_swapped = tracking(&swapped_frames);
+    let margin = 0.01 * gait.track.height_px;
+    let label = |frames: &[RigidFrame]| {
+        hidden_evidence(frames, &evidence, &gait.leg_widths_px, gait.near_leg, gait.track.direction, margin).0
+    };
+    let (h_model, h_swapped) = (label(&tracked), label(&tracked_swapped));
+    let labelling = Labelling {
+        hidden_evidence: h_model.min(h_swapped),
+        swapped_hidden_evidence: h_model.max(h_swapped),
+        swapped_from_model: h_swapped < h_model,
+    };
+    let (mut chosen_params, mut chosen_frames) = (gait.rigid.params, None);
+    if h_swapped < h_model {
+        chosen_params = swapped_params;
+        chosen_frames = Some(swapped_frames);
+        tracked = tracked_swapped;
+    }
     let first = contour::adapt(&input(&evidence, &tracked, &gait, cfg), &cfg.contour);
     // The paper's second pass: re-estimate the skeletal model from the contours, then adapt again.
-    let params = refit(&m, gait.rigid.params, &first);
+    let params = refit(&m, chosen_params, &first);
     let model_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
         .map(|k| m.pose(&params, k))
         .collect();
@@ -199,6 +224,15 @@ pub fn run(
     let refit_frames = tracking(&model_frames);
     let contours = contour::adapt(&input(&evidence, &refit_frames, &gait, cfg), &cfg.contour);
     progress(Stage::Assemble);
+    let gait = GaitFit {
+        rigid: RigidFit {
+            params: chosen_params,
+            ..gait.rigid
+        },
+        frames: chosen_frames.unwrap_or(gait.frames),
+        labelling,
+        ..gait
+    };
     let finals = combine(&refit_frames, &contours);
     let capture = assemble(
         seq,

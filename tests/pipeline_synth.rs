@@ -114,11 +114,14 @@ fn run(seed: u64) -> Row {
         capture: evaluate(&res.capture, &truth),
         prior: evaluate(&prior_capture(&truth), &truth),
         diag: format!(
-            "score {:.3}/{:.3} hidden {:.3}/{:.3}",
+            "score {:.3}/{:.3} hidden {:.3}/{:.3} label {:.3}/{:.3} {}",
             res.gait.rigid.score,
             res.gait.rigid.alternative_score,
             res.gait.rigid.hidden_evidence,
-            res.gait.rigid.alternative_hidden_evidence
+            res.gait.rigid.alternative_hidden_evidence,
+            res.gait.labelling.hidden_evidence,
+            res.gait.labelling.swapped_hidden_evidence,
+            res.gait.labelling.swapped_from_model,
         ),
     }
 }

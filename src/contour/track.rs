@@ -327,3 +327,63 @@ mod tests {
         assert_eq!(path[2], 0);
     }
 }
+
+fn inside(p: DVec2, poly: &[DVec2]) -> bool {
+    let mut c = false;
+    let mut j = poly.len() - 1;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[j]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+            c = !c;
+        }
+        j = i;
+    }
+    c
+}
+
+fn distance_to_polygon(p: DVec2, poly: &[DVec2]) -> f64 {
+    let mut d = f64::MAX;
+    let mut j = poly.len() - 1;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[j], poly[i]);
+        let ab = b - a;
+        let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+        d = d.min((p - (a + ab * t)).length());
+        j = i;
+    }
+    d
+}
+
+/// Occlusion-order evidence for a leg labelling: the mean edge strength at the far leg's outline points
+/// that lie inside the near leg's outline (at least `margin_px` from its boundary), over all frames. Where
+/// the legs overlap only the near leg is seen, so under the right labelling these points carry no edges of
+/// their own; under the wrong one they are the near leg's own visible edges. Returns (mean, count).
+pub fn hidden_evidence(
+    frames: &[RigidFrame],
+    evidence: &[FrameEvidence],
+    widths: &LegWidths,
+    near: Leg,
+    direction: i8,
+    margin_px: f64,
+) -> (f64, usize) {
+    let n = 24;
+    let (mut s, mut count) = (0.0, 0usize);
+    for (f, ev) in frames.iter().zip(evidence) {
+        let (near_pose, far_pose) = match near {
+            Leg::Right => (&f.right, &f.left),
+            Leg::Left => (&f.left, &f.right),
+        };
+        let (nf, nb) = leg_outline(&near_pose.joints, widths, n, direction);
+        let poly: Vec<DVec2> = nf.iter().copied().chain(nb.iter().rev().copied()).collect();
+        let (ff, fb) = leg_outline(&far_pose.joints, widths, n, direction);
+        let norm = f64::from(ev.max.max(1e-6));
+        // Skip the top of the thigh, where both legs meet at the hips whatever the labelling.
+        for p in ff.iter().chain(&fb).enumerate().filter(|(i, _)| i % n > n / 6).map(|(_, p)| p) {
+            if inside(*p, &poly) && distance_to_polygon(*p, &poly) >= margin_px {
+                s += f64::from(ev.sample(*p)) / norm;
+                count += 1;
+            }
+        }
+    }
+    (if count > 0 { s / count as f64 } else { 0.0 }, count)
+}

@@ -86,6 +86,27 @@ pub struct GaitFit {
     pub occlusion: Occlusion,
     /// The leg nearer the camera.
     pub near_leg: Leg,
+    /// How the left/right labelling was decided after tracking (set by the pipeline).
+    pub labelling: Labelling,
+}
+
+/// The occlusion-order evidence that decided which leg is which.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Labelling {
+    /// Edge evidence at the far leg's hidden points under the chosen labelling (low when right).
+    pub hidden_evidence: f64,
+    /// The same under the other labelling.
+    pub swapped_hidden_evidence: f64,
+    /// Whether the choice swapped the rigid model's labelling.
+    pub swapped_from_model: bool,
+}
+
+impl Labelling {
+    /// How clearly the evidence decided, in [0, 1]: the relative gap between the two hypotheses.
+    pub fn margin(&self) -> f64 {
+        let hi = self.swapped_hidden_evidence.max(1e-9);
+        ((hi - self.hidden_evidence) / hi).clamp(0.0, 1.0)
+    }
 }
 
 /// The walker's track for the model: in-view frames and the pelvis centre line without Eq. 3's oscillation
@@ -273,6 +294,7 @@ pub fn estimate(
         hough_frames,
         occlusion,
         near_leg,
+        labelling: Labelling::default(),
         track,
     })
 }
