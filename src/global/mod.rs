@@ -12,8 +12,9 @@
 //! 2. *Eq. 1 per candidate*, `dy_t = 0`: golden-section refinement of `u` on the sharpness `Σ A_u²` of the
 //!    accumulation of downsampled edge maps; then the walker's box and height in `A_u`, and the correlation of
 //!    `A_u` with a shape template built from Winter's proportions scaled to that height (`shape.rs`). The
-//!    candidate with the best template correlation (and a plausible speed for its size) is the walker, so a
-//!    brighter object at another speed is not picked.
+//!    walker is the tallest candidate whose template correlation is close to the best (and whose speed is
+//!    plausible for its size), so neither a brighter object of another shape nor a smaller, more distant
+//!    figure at another speed is picked.
 //! 3. *Tracking*: the head-and-torso part of the full-resolution `A_u` is matched in every frame (sub-pixel x
 //!    and y); a robust line through the x positions gives the final velocity, and the walker's box gives the
 //!    frames where it is fully in view.
@@ -117,6 +118,10 @@ pub struct GlobalConfig {
     /// Smallest template correlation (NCC) for a candidate to be taken as a walker (default 0.25; a walker's
     /// accumulation scores 0.4-0.8, a box or smear under 0.2).
     pub min_template_ncc: f64,
+    /// Candidates whose template correlation is at least this fraction of the best one's count as
+    /// walker-shaped (default 0.75); of those the tallest is the subject, the nearest person, so a smaller (more
+    /// distant) or brighter figure at another speed is not picked.
+    pub walker_like_fraction: f64,
     /// Tracking search reach either side of the predicted position, walker heights (default 0.03).
     pub track_reach: f64,
     /// Plausible step (half-stride) period range, seconds (default 0.35-0.8 s: cadence 75-170 steps/min,
@@ -154,6 +159,7 @@ impl Default for GlobalConfig {
             refine_grid: 9,
             refine_iterations: 10,
             min_template_ncc: 0.25,
+            walker_like_fraction: 0.75,
             track_reach: 0.03,
             step_period_s: (0.35, 0.8),
             min_periodicity: 0.1,
@@ -862,11 +868,20 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
             centre_x,
         });
     }
+    let eligible =
+        |e: &Eval| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc;
+    let best_ncc = evals
+        .iter()
+        .filter(|e| eligible(e))
+        .map(|e| e.cand.template_ncc)
+        .fold(f64::NEG_INFINITY, f64::max);
     let chosen = evals
         .iter()
         .enumerate()
-        .filter(|(_, e)| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc)
-        .max_by(|a, b| a.1.cand.template_ncc.total_cmp(&b.1.cand.template_ncc))
+        .filter(|(_, e)| {
+            eligible(e) && e.cand.template_ncc >= config.walker_like_fraction * best_ncc
+        })
+        .max_by(|a, b| a.1.cand.height_px.total_cmp(&b.1.cand.height_px))
         .map(|(i, _)| i);
     let Some(ci) = chosen else {
         let best = evals

@@ -35,6 +35,9 @@ impl BodyBox {
 /// Fraction of the strongest row sum that counts as body (a row with the head's top edge is ~1/4 of the
 /// strongest, the row of the feet smeared along the floor; 0.06 leaves a margin for faint hair edges).
 const ROW_FRACTION: f64 = 0.06;
+/// How far, px, the 3x3 Sobel response reaches beyond an outline: the measured top and floor are moved in by
+/// this much, so the height is the outline's, not the edge response's.
+const EDGE_REACH_PX: f64 = 1.0;
 /// Fraction of the strongest column sum that counts as body for the left/right extent.
 const COL_FRACTION: f64 = 0.05;
 
@@ -166,6 +169,7 @@ pub fn measure_body(acc: &Plane<f32>, x_hint: f64) -> Option<BodyBox> {
         top_bottom = Some((top, bottom));
     }
     let (top, bottom) = top_bottom?;
+    let (top, bottom) = (top + EDGE_REACH_PX, bottom - EDGE_REACH_PX);
     let (y0, y1) = clamp_range(top, bottom + 1.0, h);
     let cols = col_profile(acc, y0, y1);
     let (c0, c1) = clamp_range(
