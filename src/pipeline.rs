@@ -200,7 +200,15 @@ pub fn run(
     let tracked_swapped = tracking(&swapped_frames);
     let margin = 0.01 * gait.track.height_px;
     let label = |frames: &[RigidFrame]| {
-        hidden_evidence(frames, &evidence, &gait.leg_widths_px, gait.near_leg, gait.track.direction, margin).0
+        hidden_evidence(
+            frames,
+            &evidence,
+            &gait.leg_widths_px,
+            gait.near_leg,
+            gait.track.direction,
+            margin,
+        )
+        .0
     };
     let (h_model, h_swapped) = (label(&tracked), label(&tracked_swapped));
     let labelling = Labelling {

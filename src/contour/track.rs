@@ -378,7 +378,13 @@ pub fn hidden_evidence(
         let (ff, fb) = leg_outline(&far_pose.joints, widths, n, direction);
         let norm = f64::from(ev.max.max(1e-6));
         // Skip the top of the thigh, where both legs meet at the hips whatever the labelling.
-        for p in ff.iter().chain(&fb).enumerate().filter(|(i, _)| i % n > n / 6).map(|(_, p)| p) {
+        for p in ff
+            .iter()
+            .chain(&fb)
+            .enumerate()
+            .filter(|(i, _)| i % n > n / 6)
+            .map(|(_, p)| p)
+        {
             if inside(*p, &poly) && distance_to_polygon(*p, &poly) >= margin_px {
                 s += f64::from(ev.sample(*p)) / norm;
                 count += 1;
