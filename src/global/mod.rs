@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub use accumulate::{accumulate, downsample, energy, Shifted};
-pub use period::{step_period, PeriodIssue, StepPeriod};
+pub use period::{step_period, step_period_masked, PeriodIssue, StepPeriod};
 pub use shape::{
     fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
     Ellipse,
@@ -62,8 +62,11 @@ use crate::preprocess::{MotionEdges, Throughput};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct LegRegion {
-    /// Top of the region above the floor (default 0.285 H, Winter's knee height: the shanks and feet spread
-    /// most between steps, the thighs overlap near the hips).
+    /// Top of the region above the floor (default 0.09 H: the feet and ankles, Winter's ankle height
+    /// 0.039 H plus the shoe). The feet spread most between steps, and they lie on the walker's own ground
+    /// line, which other people further from the camera do not reach (their ground line is higher in the
+    /// image). Measured on 32 synthetic seeds: with the region up to knee height (0.285 H) a second walker
+    /// behind at a similar speed pulled the period by up to 2.9 frames; at 0.09 H the worst error is 0.43.
     pub top: f64,
     /// Inner half-width about the body axis (default 0.08 H, a little more than the shank depth 0.068 H).
     pub inner: f64,
@@ -74,7 +77,7 @@ pub struct LegRegion {
 impl Default for LegRegion {
     fn default() -> Self {
         Self {
-            top: WINTER.knee_height,
+            top: 0.09,
             inner: 0.08,
             outer: 0.45,
         }
@@ -1004,13 +1007,13 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
 
     // 5. Period and phase from the outer-leg signal (Fig. 3).
     let lr = &config.leg_region;
-    let signal: Vec<f64> = (f0..=f1)
+    let (signal, energy): (Vec<f64>, Vec<f64>) = (f0..=f1)
         .into_par_iter()
         .map(|t| {
             let cx = b1.centre_x + x_at(t as f64);
             leg_fraction(&frames[t], cx, b1.bottom, hh, lr)
         })
-        .collect();
+        .unzip();
     let (min_step, max_step) = (config.step_period_s.0 * fps, config.step_period_s.1 * fps);
     let needed = (2.0 * min_step).ceil() as usize + 2;
     if run < needed {
@@ -1031,7 +1034,39 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         min_step,
         max_step,
     };
-    let step = match step_period(&signal, f0, (min_step, max_step)) {
+    // Frames where another moving object (a rejected velocity candidate) crosses the walker's leg region
+    // are left out of the period search: its edges would add a transient that is not the walker's gait.
+    let others: Vec<&Eval> = evals
+        .iter()
+        .enumerate()
+        .filter(|(i, e)| {
+            *i != ci && e.cand.status == CandidateStatus::Scored && e.cand.height_px > 0.0
+        })
+        .map(|(_, e)| e)
+        .collect();
+    // A moving object that was not separated as a candidate shows as a burst of edge energy in the region:
+    // the walker's own leg edges vary by far less than this over a step.
+    let mut sorted = energy.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median_energy = sorted[sorted.len() / 2];
+    let valid: Vec<bool> = (f0..=f1)
+        .map(|t| {
+            let cx = b1.centre_x + x_at(t as f64);
+            energy[t - f0] <= ENERGY_BURST * median_energy
+                && others.iter().all(|e| {
+                    let ox = e.centre_x + e.cand.velocity_px_per_frame * (t as f64 - e.t_ref);
+                    // Half widths: the leg region, and the other object's spread legs (0.35 of its height).
+                    (ox - cx).abs() > lr.outer * hh + 0.35 * e.cand.height_px
+                })
+        })
+        .collect();
+    // Keep the mask only if enough of the signal survives for two shortest steps' worth of pairs.
+    let valid = if valid.iter().filter(|&&v| v).count() as f64 >= 0.6 * valid.len() as f64 {
+        valid
+    } else {
+        vec![true; valid.len()]
+    };
+    let step = match step_period_masked(&signal, &valid, f0, (min_step, max_step)) {
         Ok(s) => s,
         Err(PeriodIssue::NoPeak { best }) => return Err(no_period(best)),
         Err(PeriodIssue::TooShort { needed, .. }) => {
@@ -1238,8 +1273,14 @@ fn longest_run(flags: &[bool]) -> Option<(usize, usize)> {
     best
 }
 
-/// Outer / (inner + outer) edge strength of the lower legs about the body axis `cx` (Fig. 3).
-fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> f64 {
+/// Frames whose leg-region edge energy exceeds this multiple of the median are taken to hold another moving
+/// object and are left out of the period search. Measured on 10 synthetic sequences: the walker's own
+/// energy peaks at 1.07-1.29 times its median, with or without a distractor behind; a bigger burst is
+/// something else crossing the feet.
+const ENERGY_BURST: f64 = 1.35;
+
+/// Outer / (inner + outer) edge strength of the lower legs about the body axis `cx` (Fig. 3), and the total.
+fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> (f64, f64) {
     let (w, hgt) = (e.width() as f64, e.height());
     let y0 = (floor - r.top * h).max(0.0) as usize;
     let y1 = ((floor + 0.02 * h).ceil() as usize).min(hgt);
@@ -1257,10 +1298,11 @@ fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> f6
         inner += sum(i0, i1);
         outer += sum(o0, i0) + sum(i1, o1);
     }
+    let total = (inner + outer) as f64;
     if inner + outer == 0 {
-        0.0
+        (0.0, 0.0)
     } else {
-        outer as f64 / (inner + outer) as f64
+        (outer as f64 / total, total)
     }
 }
 

@@ -37,34 +37,54 @@ pub enum PeriodIssue {
     },
 }
 
-fn detrend(s: &[f64]) -> Vec<f64> {
-    let n = s.len() as f64;
-    let tm = (n - 1.0) / 2.0;
-    let mean = s.iter().sum::<f64>() / n;
+/// Removes the mean and linear trend of the valid samples; invalid samples become 0.
+fn detrend(s: &[f64], valid: &[bool]) -> Vec<f64> {
+    let idx: Vec<usize> = (0..s.len()).filter(|&i| valid[i]).collect();
+    let n = idx.len().max(1) as f64;
+    let tm = idx.iter().map(|&i| i as f64).sum::<f64>() / n;
+    let mean = idx.iter().map(|&i| s[i]).sum::<f64>() / n;
     let (mut num, mut den) = (0.0, 0.0);
-    for (i, &v) in s.iter().enumerate() {
+    for &i in &idx {
         let d = i as f64 - tm;
-        num += d * (v - mean);
+        num += d * (s[i] - mean);
         den += d * d;
     }
     let slope = if den > 0.0 { num / den } else { 0.0 };
     s.iter()
         .enumerate()
-        .map(|(i, &v)| v - mean - slope * (i as f64 - tm))
+        .map(|(i, &v)| {
+            if valid[i] {
+                v - mean - slope * (i as f64 - tm)
+            } else {
+                0.0
+            }
+        })
         .collect()
 }
 
-fn autocorr(s: &[f64], lag: usize) -> f64 {
+/// Normalised autocorrelation at `lag` over the pairs of samples that are both valid.
+fn autocorr(s: &[f64], valid: &[bool], lag: usize) -> f64 {
     let n = s.len();
-    let var = s.iter().map(|v| v * v).sum::<f64>() / n as f64;
+    let count = valid.iter().filter(|&&v| v).count();
+    let var = s.iter().map(|v| v * v).sum::<f64>() / count.max(1) as f64;
     if lag >= n || var <= 0.0 {
         return 0.0;
     }
-    let c: f64 = s[..n - lag].iter().zip(&s[lag..]).map(|(a, b)| a * b).sum();
-    c / ((n - lag) as f64 * var)
+    let (mut c, mut pairs) = (0.0, 0usize);
+    for i in 0..n - lag {
+        if valid[i] && valid[i + lag] {
+            c += s[i] * s[i + lag];
+            pairs += 1;
+        }
+    }
+    if pairs == 0 {
+        return 0.0;
+    }
+    c / (pairs as f64 * var)
 }
 
-/// Hann-windowed DFT of `s` (sample `i` at time `t0 + i`) at angular frequency `omega` (rad/frame).
+/// Hann-windowed DFT of `s` (sample `i` at time `t0 + i`; invalid samples are already 0) at angular
+/// frequency `omega` (rad/frame).
 fn dft(s: &[f64], t0: f64, omega: f64) -> (f64, f64) {
     let n = s.len();
     let (mut re, mut im) = (0.0, 0.0);
@@ -85,6 +105,20 @@ fn dft(s: &[f64], t0: f64, omega: f64) -> (f64, f64) {
 pub fn step_period(
     signal: &[f64],
     t0: usize,
+    range: (f64, f64),
+) -> Result<StepPeriod, PeriodIssue> {
+    step_period_masked(signal, &vec![true; signal.len()], t0, range)
+}
+
+/// [`step_period`] over the samples flagged `valid` only: frames where another moving object crosses the
+/// measurement region are left out of the autocorrelation and the periodogram instead of corrupting them.
+///
+/// # Errors
+/// [`PeriodIssue`] when the signal is too short or has no autocorrelation peak in the range.
+pub fn step_period_masked(
+    signal: &[f64],
+    valid: &[bool],
+    t0: usize,
     (min_lag, max_lag): (f64, f64),
 ) -> Result<StepPeriod, PeriodIssue> {
     let n = signal.len();
@@ -97,8 +131,8 @@ pub fn step_period(
             needed: (1.5 * min_lag.max(2.0)).ceil() as usize + 2,
         });
     }
-    let s = detrend(signal);
-    let r: Vec<f64> = (0..=hi + 1).map(|l| autocorr(&s, l)).collect();
+    let s = detrend(signal, valid);
+    let r: Vec<f64> = (0..=hi + 1).map(|l| autocorr(&s, valid, l)).collect();
     let is_peak = |l: usize| r[l] > r[l - 1] && r[l] >= r[l + 1];
     let mut best: Option<usize> = None;
     for l in lo..=hi {
@@ -189,6 +223,22 @@ mod tests {
             let err = (got - expected + period / 2.0).rem_euclid(period) - period / 2.0;
             assert!(err.abs() < 0.3, "peak {got} vs {expected}");
         }
+    }
+
+    #[test]
+    fn masked_samples_do_not_corrupt_the_period() {
+        let period = 13.37;
+        let mut s: Vec<f64> = (0..90).map(|i| (TAU * i as f64 / period).cos()).collect();
+        // A transient (another walker crossing) over frames 30-45.
+        for v in &mut s[30..46] {
+            *v += 3.0;
+        }
+        let mut valid = vec![true; 90];
+        for v in &mut valid[30..46] {
+            *v = false;
+        }
+        let p = step_period_masked(&s, &valid, 0, (8.0, 20.0)).unwrap();
+        assert!((p.frames - period).abs() < 0.1, "{}", p.frames);
     }
 
     #[test]
