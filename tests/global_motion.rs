@@ -34,12 +34,12 @@ fn scene(seed: u64, distractor: bool) -> SynthConfig {
         fps: 25.0,
         width: WIDTH,
         height: HEIGHT,
-        background: if seed % 2 == 0 {
+        background: if seed.is_multiple_of(2) {
             Background::Plain
         } else {
             Background::Clutter
         },
-        direction: if (seed / 2) % 2 == 0 {
+        direction: if (seed / 2).is_multiple_of(2) {
             WalkDirection::Ltr
         } else {
             WalkDirection::Rtl

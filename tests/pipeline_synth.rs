@@ -1,9 +1,11 @@
 //! The whole extraction on the synthetic walker against its ground truth: the rigid gait model (issue 4)
 //! and the final capture (issue 5) against the raw normative prior, per seed.
 
+use gaitcap::body::WINTER;
 use gaitcap::capture::Capture;
 use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::io::{Sequence, SequenceInfo};
+use gaitcap::model::body2d::LegGeometry;
 use gaitcap::model::normative::NormativeCurves;
 use gaitcap::pipeline::{self, PipelineConfig};
 use gaitcap::synth::{self, Background, SynthConfig, Trousers, WalkDirection};
@@ -19,18 +21,18 @@ struct Row {
 fn scene(seed: u64) -> SynthConfig {
     SynthConfig {
         seed,
-        background: if seed % 2 == 0 {
+        background: if seed.is_multiple_of(2) {
             Background::Clutter
         } else {
             Background::Plain
         },
-        direction: if seed % 3 == 0 {
+        direction: if seed.is_multiple_of(3) {
             WalkDirection::Rtl
         } else {
             WalkDirection::Ltr
         },
-        distractor: seed % 5 == 0,
-        trousers: if seed % 7 == 0 {
+        distractor: seed.is_multiple_of(5),
+        trousers: if seed.is_multiple_of(7) {
             Trousers::Wide
         } else {
             Trousers::Normal
@@ -42,6 +44,7 @@ fn scene(seed: u64) -> SynthConfig {
 /// The normative mean at the TRUE phase of each leg: what a method that only replays the prior would give.
 fn prior_capture(truth: &Capture) -> Capture {
     let curves = NormativeCurves::embedded();
+    let offset = LegGeometry::new(&WINTER, 1.0).ankle_offset_deg;
     let hs = truth.heel_strikes.clone().unwrap();
     let period = truth.subject.gait_period_frames;
     let mut c = truth.clone();
@@ -51,27 +54,9 @@ fn prior_capture(truth: &Capture) -> Capture {
             let phase = ((f.index as f64 - t0) / period).rem_euclid(1.0);
             leg.hip_deg = curves.hip.mean.sample(phase);
             leg.knee_deg = curves.knee.mean.sample(phase);
-            // The prior's ankle, shifted by the mean image-plane offset of the truth (a shoe-shape constant).
-            leg.ankle_deg = curves.ankle.mean.sample(phase);
+            // The clinical ankle plus the model's own image-plane foot offset (what the model starts from).
+            leg.ankle_deg = curves.ankle.mean.sample(phase) + offset;
         }
-    }
-    let mean_off: f64 = {
-        let d: Vec<f64> = truth
-            .per_frame
-            .iter()
-            .zip(&c.per_frame)
-            .flat_map(|(t, p)| {
-                [
-                    t.legs.left.ankle_deg - p.legs.left.ankle_deg,
-                    t.legs.right.ankle_deg - p.legs.right.ankle_deg,
-                ]
-            })
-            .collect();
-        d.iter().sum::<f64>() / d.len() as f64
-    };
-    for f in &mut c.per_frame {
-        f.legs.left.ankle_deg += mean_off;
-        f.legs.right.ankle_deg += mean_off;
     }
     c
 }
@@ -96,8 +81,7 @@ fn run(seed: u64) -> Row {
     };
     let res = pipeline::run(&seq, &pcfg, &mut |_| {}).unwrap();
     let rigid = res.capture_of(&seq, &res.gait.frames, &pcfg);
-    let mut truth = out.truth.clone();
-    truth.per_frame.retain(|f| f.visible == Some(true) || true);
+    let truth = out.truth.clone();
     Row {
         name: format!(
             "seed {seed:2} {:?} {:?}{}{}",

@@ -287,47 +287,6 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn viterbi_follows_the_data_but_not_an_outlier() {
-        let states: Vec<[f64; 2]> = (0..5).map(|i| [f64::from(i), 0.0]).collect();
-        // True path 0,1,2,3,4 with an outlier frame that prefers state 0 weakly.
-        let mut data: Vec<Vec<f64>> = (0..5)
-            .map(|k| (0..5).map(|s| if s == k { 1.0 } else { 0.0 }).collect())
-            .collect();
-        data[2] = vec![0.3, 0.0, 0.2, 0.0, 0.0];
-        let path = viterbi(
-            &data,
-            &states,
-            [1.0, 0.0],
-            0.2,
-            &[true, false, false, false, false],
-        );
-        assert_eq!(path, vec![0, 1, 2, 3, 4]);
-        // Without smoothness the outlier wins.
-        let path = viterbi(
-            &data,
-            &states,
-            [1.0, 0.0],
-            0.0,
-            &[true, false, false, false, false],
-        );
-        assert_eq!(path[2], 0);
-        // A break restarts: no smoothness across it.
-        let path = viterbi(
-            &data,
-            &states,
-            [1.0, 0.0],
-            0.2,
-            &[true, false, true, false, false],
-        );
-        assert_eq!(path[2], 0);
-    }
-}
-
 fn inside(p: DVec2, poly: &[DVec2]) -> bool {
     let mut c = false;
     let mut j = poly.len() - 1;
@@ -392,4 +351,60 @@ pub fn hidden_evidence(
         }
     }
     (if count > 0 { s / count as f64 } else { 0.0 }, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viterbi_follows_the_data_but_not_an_outlier() {
+        let states: Vec<[f64; 2]> = (0..5).map(|i| [f64::from(i), 0.0]).collect();
+        // True path 0,1,2,3,4 with an outlier frame that prefers state 0 weakly.
+        let mut data: Vec<Vec<f64>> = (0..5)
+            .map(|k| (0..5).map(|s| if s == k { 1.0 } else { 0.0 }).collect())
+            .collect();
+        data[2] = vec![0.3, 0.0, 0.2, 0.0, 0.0];
+        let path = viterbi(
+            &data,
+            &states,
+            [1.0, 0.0],
+            0.2,
+            &[true, false, false, false, false],
+        );
+        assert_eq!(path, vec![0, 1, 2, 3, 4]);
+        // Without smoothness the outlier wins.
+        let path = viterbi(
+            &data,
+            &states,
+            [1.0, 0.0],
+            0.0,
+            &[true, false, false, false, false],
+        );
+        assert_eq!(path[2], 0);
+        // A break restarts: no smoothness across it, so a run may start far from where the last one ended.
+        let jump: Vec<Vec<f64>> = (0..5)
+            .map(|k| {
+                (0..5)
+                    .map(|s| {
+                        if (k < 2 && s == 0) || (k >= 2 && s == 4) {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let broken = [true, false, true, false, false];
+        assert_eq!(
+            viterbi(&jump, &states, [1.0, 0.0], 0.2, &broken),
+            vec![0, 0, 4, 4, 4]
+        );
+        let whole = [true, false, false, false, false];
+        assert_ne!(
+            viterbi(&jump, &states, [1.0, 0.0], 0.2, &whole),
+            vec![0, 0, 4, 4, 4]
+        );
+    }
 }

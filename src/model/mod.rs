@@ -53,6 +53,12 @@ pub const CROP_HALF_WIDTH: f64 = 0.55;
 /// soles at +0.53 H from the hip joint).
 pub const CROP_HALF_HEIGHT: f64 = 0.56;
 
+/// How far the body reaches in front of or behind the pelvis, besides the legs, fraction of height: the arm
+/// (0.186 + 0.146 + 0.108 H from the shoulder) swings about 15-20 deg either way, which puts the hand
+/// 0.12-0.15 H from the trunk line; 0.17 H leaves a margin (on the synthetic walker the first and last
+/// frames with the whole figure inside have the pelvis 0.16-0.23 H from the image edge).
+pub const ARM_REACH: f64 = 0.17;
+
 /// Why the model could not be fitted.
 #[derive(Debug, Error)]
 pub enum ModelError {
@@ -112,8 +118,13 @@ impl Labelling {
 /// The walker's track for the model: in-view frames and the pelvis centre line without Eq. 3's oscillation
 /// (the model adds its own, phased by the fitted heel strikes).
 pub fn track(global: &GlobalMotion) -> Track {
+    track_where(global, |f| f.in_view)
+}
+
+/// The track over the frames `keep` selects.
+fn track_where(global: &GlobalMotion, keep: impl Fn(&crate::global::GlobalFrame) -> bool) -> Track {
     let frames: Vec<&crate::global::GlobalFrame> =
-        global.per_frame.iter().filter(|f| f.in_view).collect();
+        global.per_frame.iter().filter(|f| keep(f)).collect();
     Track {
         direction: global.direction,
         height_px: global.height_px,
@@ -283,10 +294,68 @@ pub fn estimate(
         score,
         ..first
     };
-    let frames = (0..track.frames.len())
-        .map(|k| model.pose(&params, k))
-        .collect();
     let near_leg = model.near_leg();
+    // The global box holds the legs at full spread, so it leaves the frame before the walker does. Pose the
+    // fitted model on every frame where the body could be in view and keep those where it is: every joint
+    // of both legs, the head and the arms' reach inside the image.
+    let (w, hgt) = (edges.info.width as f64, edges.info.height as f64);
+    let h = track.height_px;
+    let near = |f: &crate::global::GlobalFrame| {
+        f.pelvis_px[0] >= ARM_REACH * h && f.pelvis_px[0] <= w - ARM_REACH * h
+    };
+    let wide = track_where(global, |f| f.in_view || near(f));
+    let mut wide_model = Model::new(&curves, &cfg.proportions, &occlusion, &wide);
+    wide_model.widths = widths;
+    let posed: Vec<RigidFrame> = (0..wide.frames.len())
+        .map(|k| wide_model.pose(&params, k))
+        .collect();
+    let inside = |p: [f64; 2]| p[0] >= 0.0 && p[0] <= w - 1.0 && p[1] >= 0.0 && p[1] <= hgt - 1.0;
+    let keep: Vec<bool> = posed
+        .iter()
+        .map(|f| {
+            let legs_in = [&f.left, &f.right].iter().all(|l| {
+                let j = &l.joints;
+                [j.hip, j.knee, j.ankle, j.heel, j.toe]
+                    .into_iter()
+                    .all(inside)
+            });
+            let p = f.pelvis_px;
+            let head_top = p[1] - (1.0 - cfg.proportions.hip_height) * h;
+            legs_in
+                && head_top >= 0.0
+                && inside([p[0] - ARM_REACH * h, p[1]])
+                && inside([p[0] + ARM_REACH * h, p[1]])
+        })
+        .collect();
+    let track = Track {
+        frames: wide
+            .frames
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(f, _)| *f)
+            .collect(),
+        pelvis_px: wide
+            .pelvis_px
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(p, _)| *p)
+            .collect(),
+        ..wide.clone()
+    };
+    let frames: Vec<RigidFrame> = posed
+        .into_iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(f, _)| f)
+        .collect();
+    if (frames.len() as f64) < track.period_frames {
+        return Err(ModelError::TooFewFrames {
+            found: frames.len(),
+            needed: track.period_frames,
+        });
+    }
     Ok(GaitFit {
         rigid,
         frames,
