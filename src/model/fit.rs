@@ -345,10 +345,6 @@ pub struct RigidFit {
     pub alternative_hidden_evidence: f64,
 }
 
-/// The two leg labellings are decided by occlusion order unless one of them scores below this fraction of
-/// the other on the edges, which means it is another fit, not the same lines with the labels swapped.
-pub const LABEL_SCORE_RATIO: f64 = 0.9;
-
 fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
     let [lo, hi] = cfg.scale_bounds;
     for adj in [&mut p.hip, &mut p.knee, &mut p.ankle] {
@@ -403,20 +399,15 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
         ..best.1
     };
     let (a, b) = rayon::join(|| refine(best.1), || refine(twin));
-    // Which leg is near: under the right labelling the far leg's hidden points lie inside the near leg,
-    // where there are no edges of their own; under the wrong one they are the near leg's visible edges.
-    // Occlusion order decides, unless one alternative fits the edges clearly worse (another optimum).
+    // Keep the better fit. Both are the same lines with the legs' labels swapped when they come from the
+    // twin starts; which leg is near is settled later by occlusion order on the tracked poses
+    // (`contour::track::hidden_evidence`), with measured leg widths. The fit's own occlusion evidence is
+    // recorded for diagnostics.
     let (ha, hb) = (
         model.hidden_evidence(&a.1, evidence),
         model.hidden_evidence(&b.1, evidence),
     );
-    let a_first = if a.0 < LABEL_SCORE_RATIO * b.0 {
-        false
-    } else if b.0 < LABEL_SCORE_RATIO * a.0 {
-        true
-    } else {
-        ha <= hb
-    };
+    let a_first = a.0 >= b.0;
     let (winner, other, hidden, other_hidden) = if a_first {
         (a, b, ha, hb)
     } else {

@@ -6,7 +6,9 @@
 //! the axis, at (nearly) the same orientation and at a separation within the expected range, gives the leg
 //! width of that frame and its strength `p_t`; [`weighted_width`] combines frames by Eq. 4,
 //! `w_m = sum(p_t w_t) / sum(p_t)`. The paper publishes no Hough parameters: the defaults below follow
-//! `METHOD.md` 1.5 (theta within +-12 deg of the model angle, 1 deg and 1 px bins, separation 0.5-1.6 x prior).
+//! `METHOD.md` 1.5 (theta within +-12 deg of the model angle, 1 deg and 1 px bins), except that the widths
+//! searched are a wide absolute range in units of height rather than 0.5-1.6 times the bare-leg prior, which
+//! cannot find wide trousers (three times the bare ankle); the pair must straddle the model axis instead.
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -22,14 +24,13 @@ pub struct HoughConfig {
     pub theta_step_deg: f64,
     /// Distance bin, pixels.
     pub rho_step_px: f64,
-    /// Smallest accepted width as a fraction of the prior width (METHOD.md 1.5).
-    pub min_width_ratio: f64,
-    /// Largest accepted width as a fraction of the prior width (METHOD.md 1.5; wide trousers reach ~1.6).
-    pub max_width_ratio: f64,
+    /// Largest offset of the pair's centre line from the model axis, as a fraction of the pair's width: the
+    /// two edges of a leg straddle its axis; an edge of the other leg beside it does not.
+    pub max_centre_offset_ratio: f64,
     /// Largest orientation difference between the two lines of a pair, in bins.
     pub max_pair_theta_bins: usize,
-    /// The band searched on each side of the axis, as a multiple of the prior half width.
-    pub band_half_width_ratio: f64,
+    /// Margin of the band searched beyond half the largest width, pixels.
+    pub band_margin_px: f64,
 }
 
 impl Default for HoughConfig {
@@ -38,30 +39,36 @@ impl Default for HoughConfig {
             theta_half_range_deg: 12.0,
             theta_step_deg: 1.0,
             rho_step_px: 1.0,
-            min_width_ratio: 0.5,
-            max_width_ratio: 1.7,
-            max_pair_theta_bins: 2,
-            band_half_width_ratio: 1.8,
+            max_centre_offset_ratio: 0.4,
+            // A thigh tapering from 0.14 H to 0.08 H over its 0.245 H length has edges 14 deg apart.
+            max_pair_theta_bins: 16,
+            band_margin_px: 3.0,
         }
     }
 }
 
-/// A segment to measure: its axis from `a` to `b` in pixels, and the prior width.
+/// A segment to measure: its axis from `a` to `b` in pixels, and the range of plausible widths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
     /// Proximal end of the axis (hip or knee).
     pub a: DVec2,
     /// Distal end of the axis (knee or ankle).
     pub b: DVec2,
-    /// Expected width, pixels.
-    pub prior_width: f64,
+    /// Smallest plausible width, pixels.
+    pub min_width: f64,
+    /// Largest plausible width, pixels (wide trousers and skirts reach several times the bare leg).
+    pub max_width: f64,
 }
 
 /// The two edges of a segment found in one frame.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinePair {
-    /// Width: distance between the two lines, pixels.
+    /// Width at the middle of the segment: distance between the two lines across the axis, pixels.
     pub width: f64,
+    /// Width across the axis at the segment's proximal end `a` (the lines may converge: a leg tapers).
+    pub width_a: f64,
+    /// Width across the axis at the distal end `b`.
+    pub width_b: f64,
     /// Orientation offset of the pair from the model axis, degrees.
     pub theta_offset_deg: f64,
     /// Signed offset of the pair's centre line from the model axis, pixels.
@@ -75,13 +82,13 @@ pub struct LinePair {
 pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> Option<LinePair> {
     let axis = seg.b - seg.a;
     let len = axis.length();
-    if len < 2.0 || seg.prior_width <= 0.0 {
+    if len < 2.0 || seg.max_width <= seg.min_width || seg.min_width <= 0.0 {
         return None;
     }
     let u = axis / len;
     let n = DVec2::new(-u.y, u.x);
     let centre = (seg.a + seg.b) * 0.5;
-    let half_band = cfg.band_half_width_ratio * 0.5 * seg.prior_width;
+    let half_band = 0.5 * seg.max_width + cfg.band_margin_px;
     let n_theta = (2.0 * cfg.theta_half_range_deg / cfg.theta_step_deg).round() as usize + 1;
     let n_rho = (2.0 * half_band / cfg.rho_step_px).ceil() as usize + 3;
     let rho0 = -half_band - cfg.rho_step_px;
@@ -177,10 +184,7 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
             best
         })
         .collect();
-    let (min_w, max_w) = (
-        cfg.min_width_ratio * seg.prior_width,
-        cfg.max_width_ratio * seg.prior_width,
-    );
+    let (min_w, max_w) = (seg.min_width, seg.max_width);
     let mut best: Option<LinePair> = None;
     for (k1, p1) in side_peaks.iter().enumerate() {
         for (k2, p2) in side_peaks.iter().enumerate() {
@@ -188,16 +192,30 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
                 continue;
             }
             let (neg, pos) = (p1[0], p2[1]);
-            let width = pos.0 - neg.0;
+            // Where each line crosses the perpendicular to the axis at fraction s of the segment.
+            let cross = |s: f64, rho: f64, nk: DVec2| {
+                let c = u * ((s - 0.5) * len);
+                (rho - c.dot(nk)) / n.dot(nk)
+            };
+            let width_at = |s: f64| cross(s, pos.0, normals[k2].1) - cross(s, neg.0, normals[k1].1);
+            let width = width_at(0.5);
             let strength = neg.1.min(pos.1);
-            if width < min_w || width > max_w || strength <= 0.0 {
+            let centre =
+                0.5 * (cross(0.5, pos.0, normals[k2].1) + cross(0.5, neg.0, normals[k1].1));
+            if width < min_w
+                || width > max_w
+                || strength <= 0.0
+                || centre.abs() > cfg.max_centre_offset_ratio * width
+            {
                 continue;
             }
             if best.is_none_or(|b| strength > b.strength) {
                 best = Some(LinePair {
                     width,
+                    width_a: width_at(0.0),
+                    width_b: width_at(1.0),
                     theta_offset_deg: 0.5 * (normals[k1].0 + normals[k2].0).to_degrees(),
-                    centre_offset_px: 0.5 * (pos.0 + neg.0),
+                    centre_offset_px: centre,
                     strength,
                 });
             }
@@ -243,6 +261,34 @@ mod tests {
     }
 
     #[test]
+    fn measures_a_tapered_leg_at_both_ends() {
+        let (a, b) = (DVec2::new(100.0, 20.0), DVec2::new(110.0, 170.0));
+        let (wa, wb) = (44.0, 24.0);
+        let mut p = Plane::new(200, 200);
+        let u = (b - a).normalize();
+        let n = DVec2::new(-u.y, u.x);
+        let len = (b - a).length();
+        for s in 0..(len as usize * 4) {
+            let t = s as f64 * 0.25 / len;
+            let c = a + (b - a) * t;
+            let w = wa + (wb - wa) * t;
+            for side in [-0.5, 0.5] {
+                let q = c + n * (side * w);
+                p.row_mut(q.y.round() as usize)[q.x.round() as usize] = 1.0;
+            }
+        }
+        let seg = Segment {
+            a,
+            b,
+            min_width: 10.0,
+            max_width: 60.0,
+        };
+        let pair = measure_segment(&p, &seg, &HoughConfig::default()).unwrap();
+        assert!((pair.width_a - wa).abs() < 2.5, "{pair:?}");
+        assert!((pair.width_b - wb).abs() < 2.5, "{pair:?}");
+    }
+
+    #[test]
     fn finds_the_width_of_a_tilted_bar() {
         for &(tilt, width) in &[(0.0f64, 30.0), (12.0, 24.0), (-20.0, 40.0)] {
             let a = DVec2::new(100.0, 30.0);
@@ -255,10 +301,15 @@ mod tests {
             let seg = Segment {
                 a: a + DVec2::new(3.0, 0.0),
                 b: bm + DVec2::new(3.0, 0.0),
-                prior_width: 30.0,
+                min_width: 15.0,
+                max_width: 51.0,
             };
             let pair = measure_segment(&edges, &seg, &HoughConfig::default()).unwrap();
             assert!((pair.width - width).abs() < 1.5, "{tilt} {width}: {pair:?}");
+            assert!(
+                (pair.width_a - width).abs() < 2.0 && (pair.width_b - width).abs() < 2.0,
+                "{pair:?}"
+            );
             assert!(pair.theta_offset_deg.abs() < 8.0, "{pair:?}");
         }
     }
@@ -269,11 +320,14 @@ mod tests {
         let seg = Segment {
             a: DVec2::new(25.0, 5.0),
             b: DVec2::new(25.0, 45.0),
-            prior_width: 10.0,
+            min_width: 5.0,
+            max_width: 17.0,
         };
         assert!(measure_segment(&edges, &seg, &HoughConfig::default()).is_none());
         let p = |width, strength| LinePair {
             width,
+            width_a: width,
+            width_b: width,
             theta_offset_deg: 0.0,
             centre_offset_px: 0.0,
             strength,

@@ -59,6 +59,14 @@ pub const CROP_HALF_HEIGHT: f64 = 0.56;
 /// frames with the whole figure inside have the pelvis 0.16-0.23 H from the image edge).
 pub const ARM_REACH: f64 = 0.17;
 
+/// Narrowest leg width searched by Hough, fraction of height (a thin bare ankle is about 0.035 H).
+pub const MIN_LEG_WIDTH: f64 = 0.02;
+/// Widest leg width searched by Hough, fraction of height (wide trousers reach about 0.16 H at the ankle on
+/// the synthetic walker; a long skirt is wider still, but then the legs are not seen at all).
+pub const MAX_LEG_WIDTH: f64 = 0.2;
+/// Widths within this fraction of the median width of a level are the inliers Eq. 4 averages.
+pub const WIDTH_INLIER: f64 = 0.3;
+
 /// Why the model could not be fitted.
 #[derive(Debug, Error)]
 pub enum ModelError {
@@ -168,6 +176,7 @@ fn hough_widths(
 ) -> (LegWidths, [usize; 4]) {
     let prior = model.widths;
     let near = model.near_leg();
+    let h = model.track.height_px;
     let per_frame: Vec<[Option<LinePair>; 4]> = (0..model.track.frames.len())
         .into_par_iter()
         .flat_map_iter(|k| {
@@ -192,64 +201,49 @@ fn hough_widths(
                         DVec2::from_array(j.knee) - o,
                         DVec2::from_array(j.ankle) - o,
                     );
-                    // Two bands per segment (upper and lower half), each measured at its centre.
-                    let band = |a: DVec2, b: DVec2, u0: f64, u1: f64, w: f64| Segment {
-                        a: a + (b - a) * u0,
-                        b: a + (b - a) * u1,
-                        prior_width: w,
+                    let seg = |a: DVec2, b: DVec2| Segment {
+                        a,
+                        b,
+                        min_width: MIN_LEG_WIDTH * h,
+                        max_width: MAX_LEG_WIDTH * h,
                     };
-                    let segs = [
-                        band(
-                            hip,
-                            knee,
-                            0.0,
-                            0.5,
-                            0.75 * prior.hip + 0.25 * prior.knee_upper,
-                        ),
-                        band(
-                            hip,
-                            knee,
-                            0.5,
-                            1.0,
-                            0.25 * prior.hip + 0.75 * prior.knee_upper,
-                        ),
-                        band(
-                            knee,
-                            ankle,
-                            0.0,
-                            0.5,
-                            0.75 * prior.knee_lower + 0.25 * prior.ankle,
-                        ),
-                        band(
-                            knee,
-                            ankle,
-                            0.5,
-                            1.0,
-                            0.25 * prior.knee_lower + 0.75 * prior.ankle,
-                        ),
-                    ];
-                    segs.map(|s| measure_segment(&ev.plane, &s, cfg))
+                    // Each end's width where the pair of edge lines crosses the segment's end: the hip from
+                    // the whole thigh (its top half runs into the buttocks and the other leg), the knee from
+                    // the lower half of the thigh (a thigh narrows faster near the knee), knee and ankle
+                    // from the whole shank. Measured on the synthetic walker, these choices give the
+                    // smallest width errors of the whole-segment and half-segment readings.
+                    let mid_thigh = (hip + knee) * 0.5;
+                    let at = |a: DVec2, b: DVec2, end_b: bool| {
+                        measure_segment(&ev.plane, &seg(a, b), cfg).map(|p| LinePair {
+                            width: if end_b { p.width_b } else { p.width_a },
+                            ..p
+                        })
+                    };
+                    [
+                        at(hip, knee, false),
+                        at(mid_thigh, knee, true),
+                        at(knee, ankle, false),
+                        at(knee, ankle, true),
+                    ]
                 })
         })
         .collect();
     let mut counts = [0usize; 4];
     let mut m = [0.0f64; 4];
-    let fallback = [
-        0.75 * prior.hip + 0.25 * prior.knee_upper,
-        0.25 * prior.hip + 0.75 * prior.knee_upper,
-        0.75 * prior.knee_lower + 0.25 * prior.ankle,
-        0.25 * prior.knee_lower + 0.75 * prior.ankle,
-    ];
+    let fallback = [prior.hip, prior.knee_upper, prior.knee_lower, prior.ankle];
     for level in 0..4 {
-        let pairs: Vec<LinePair> = per_frame.iter().filter_map(|f| f[level]).collect();
+        let mut pairs: Vec<LinePair> = per_frame.iter().filter_map(|f| f[level]).collect();
+        // Eq. 4 over the frames that agree: drop widths far from the median (another leg's edge paired in,
+        // a frame where the legs overlap), then the strength-weighted mean.
+        let mut ws: Vec<f64> = pairs.iter().map(|p| p.width).collect();
+        ws.sort_by(f64::total_cmp);
+        if let Some(&med) = ws.get(ws.len() / 2) {
+            pairs.retain(|p| (p.width - med).abs() <= WIDTH_INLIER * med);
+        }
         counts[level] = pairs.len();
         m[level] = weighted_width(pairs).unwrap_or(fallback[level]);
     }
-    // Each band's width is that of its centre (a quarter and three quarters down the segment); extrapolate
-    // linearly to the segment ends.
-    let ends = |a: f64, b: f64| (1.5 * a - 0.5 * b, 1.5 * b - 0.5 * a);
-    let (hip, knee_upper) = ends(m[0], m[1]);
-    let (knee_lower, ankle) = ends(m[2], m[3]);
+    let [hip, knee_upper, knee_lower, ankle] = m;
     let pos = |v: f64, p: f64| if v > 0.2 * p { v } else { p };
     (
         LegWidths {
@@ -288,12 +282,20 @@ pub fn estimate(
     let (widths, hough_frames) = hough_widths(&model, &first.params, &raw, &cfg.hough);
     drop(raw);
     model.widths = widths;
-    let (score, params) = fit::refine(&model, &evidence, &cfg.fit, first.params);
-    let rigid = RigidFit {
-        params,
-        score,
-        ..first
+    // Fit again from scratch with the measured widths: with clothes much wider than the bare-leg prior
+    // (wide trousers) the first fit can lock onto the wrong edges, and a refinement from it would stay there.
+    let second = fit::fit(&model, &evidence, &cfg.fit);
+    let rigid = if second.score >= model.score(&first.params, &evidence, &cfg.fit) {
+        second
+    } else {
+        let (score, params) = fit::refine(&model, &evidence, &cfg.fit, first.params);
+        RigidFit {
+            params,
+            score,
+            ..first
+        }
     };
+    let params = rigid.params;
     let near_leg = model.near_leg();
     // The global box holds the legs at full spread, so it leaves the frame before the walker does. Pose the
     // fitted model on every frame where the body could be in view and keep those where it is: every joint
