@@ -14,15 +14,25 @@ written by ``tests/reference_joints.rs``:
 - three.js GLTFLoader + AnimationMixer in headless Chromium (``scripts/threejs_check.mjs``),
 - and each of them run on deliberately broken copies, where it must fail (``scripts/self_test_checks.py``).
 
+The capture checks run ``gaitcap capture`` on ``samples/synth-plain`` once, into a temporary folder (the binary
+is ``$GAITCAP_BIN``, else the newer of ``target/{debug,release}/gaitcap``, else ``cargo run --release``), then:
+
+- ``report.html`` in headless Chromium with the network blocked (``scripts/check_report.mjs``): no external
+  request, every image decodes, every SVG plot renders; its full-page screenshot must not be blank (Pillow),
+- ``scripts/blender_check.py`` on the BVH, GLB and USD exports: Blender's reprojection of every joint on every
+  frame within 1 px of the capture, with a stick-figure render over every 10th source frame.
+
 Usage: ``run_python_checks.py [--only TEXT] [--list]``; ``--only`` runs the checks whose name contains TEXT.
 The Node checks need ``node`` on PATH (or ``GAITCAP_NODE``) and ``scripts/node_modules`` (``npm ci --prefix
 scripts``).
 """
 import argparse
+import atexit
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,6 +42,10 @@ NODE = os.environ.get("GAITCAP_NODE") or shutil.which("node") or "node"
 GOLDEN = "tests/golden/normative"
 #: Second case, a right-to-left walker with two frames left out (exports and joints.json, tests/reference_joints.rs).
 RTL = "tests/golden/reference/rtl"
+#: The bundled sample the capture checks run on.
+SAMPLE = "samples/synth-plain"
+#: Placeholder in a check's command for the folder the sample was captured into.
+OUT = "{capture_out}"
 
 CHECKS = [
     ("synthetic truth of the bundled samples",
@@ -53,7 +67,68 @@ CHECKS = [
      [NODE, "scripts/threejs_check.mjs", f"{RTL}/walk.glb", "--reference", f"{RTL}/joints.json"]),
     ("export checks fail on deliberately broken exports",
      [PY, "scripts/self_test_checks.py"]),
+    ("report.html of a capture of samples/synth-plain in headless Chromium: self-contained, images and plots render",
+     "check_report"),
+] + [
+    (f"Blender 5.0.1 re-render of walk.{ext} captured from samples/synth-plain: reprojection within 1 px",
+     [PY, "scripts/blender_check.py", "--capture", f"{OUT}/capture.json", "--export", f"{OUT}/walk.{ext}",
+      "--frames", SAMPLE, "-o", f"{OUT}/blender_check_{ext}", "--every", "10"])
+    for ext in ("bvh", "glb", "usda")
 ]
+
+_capture_out = None
+
+
+def gaitcap_command():
+    """The gaitcap command line: ``$GAITCAP_BIN``, the newest built binary, or ``cargo run --release``."""
+    if os.environ.get("GAITCAP_BIN"):
+        return [os.environ["GAITCAP_BIN"]]
+    target = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
+    built = [p for p in (target / "debug" / "gaitcap", target / "release" / "gaitcap") if p.is_file()]
+    if built:
+        return [str(max(built, key=lambda p: p.stat().st_mtime))]
+    return ["cargo", "run", "-q", "--release", "--"]
+
+
+def capture_out():
+    """Captures the sample once into a temporary folder (removed at exit); returns it, or None on failure."""
+    global _capture_out
+    if _capture_out is None:
+        tmp = Path(tempfile.mkdtemp(prefix="gaitcap_checks_"))
+        atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+        cmd = gaitcap_command() + ["capture", SAMPLE, "-o", str(tmp / "capture"), "--quiet"]
+        print(f"(capturing {SAMPLE}: {' '.join(cmd)})", flush=True)
+        ok = subprocess.run(cmd, cwd=ROOT).returncode == 0
+        _capture_out = tmp / "capture" if ok else False
+    return _capture_out or None
+
+
+def check_report():
+    """report.html in headless Chromium, then its screenshot must show a real page (not blank)."""
+    out = capture_out()
+    if out is None:
+        print("cannot capture the sample", flush=True)
+        return False
+    shot = out / "report_screenshot.png"
+    cmd = [NODE, "scripts/check_report.mjs", str(out / "report.html"), "--screenshot", str(shot),
+           "--min-images", "1", "--min-svgs", "9"]
+    print(" ".join(cmd), flush=True)
+    if subprocess.run(cmd, cwd=ROOT).returncode != 0:
+        return False
+    from PIL import Image
+
+    img = Image.open(shot).convert("RGB")
+    small = img.resize((max(1, img.width // 4), max(1, img.height // 4)))
+    pixels = list(small.getdata())
+    colours = len(set(pixels))
+    inked = sum(1 for p in pixels if min(p) < 200) / len(pixels)
+    ok = img.height > 1500 and colours > 200 and inked > 0.03
+    print(f"screenshot {img.width}x{img.height}: {colours} distinct colours, {100 * inked:.1f}% non-light pixels "
+          f"-> {'ok' if ok else 'BLANK or broken page'}", flush=True)
+    return ok
+
+
+CALLABLE = {"check_report": check_report}
 
 
 def main(argv=None):
@@ -65,19 +140,27 @@ def main(argv=None):
     selected = [(n, c) for n, c in CHECKS if args.only.lower() in n.lower()]
     if args.list:
         for name, cmd in selected:
-            print(f"{name}: {' '.join(str(c) for c in cmd)}")
+            print(f"{name}: {cmd if isinstance(cmd, str) else ' '.join(str(c) for c in cmd)}")
         return 0
-    uses_node = any(cmd[0] == NODE for _, cmd in selected)
+    uses_node = any(isinstance(cmd, str) or cmd[0] == NODE for _, cmd in selected)
     if uses_node and not (ROOT / "scripts" / "node_modules").is_dir():
         print("note: scripts/node_modules is missing; run `npm ci --prefix scripts` (scripts/test does)", flush=True)
     passed = failed = 0
     for name, cmd in selected:
-        print(f"--- {name}: {' '.join(str(c) for c in cmd)}", flush=True)
+        shown = cmd if isinstance(cmd, str) else " ".join(str(c) for c in cmd)
+        print(f"--- {name}: {shown}", flush=True)
         start = time.monotonic()
         try:
-            ok = subprocess.run(cmd, cwd=ROOT).returncode == 0
+            if isinstance(cmd, str):
+                ok = CALLABLE[cmd]()
+            elif any(OUT in str(c) for c in cmd):
+                out = capture_out()
+                ok = out is not None and subprocess.run(
+                    [str(c).replace(OUT, str(out)) for c in cmd], cwd=ROOT).returncode == 0
+            else:
+                ok = subprocess.run(cmd, cwd=ROOT).returncode == 0
         except OSError as e:  # the interpreter itself is missing
-            print(f"cannot run {cmd[0]}: {e}", flush=True)
+            print(f"cannot run {shown}: {e}", flush=True)
             ok = False
         print(f"{'PASS' if ok else 'FAIL'} {name} ({time.monotonic() - start:.1f} s)", flush=True)
         passed += ok

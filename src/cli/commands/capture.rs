@@ -1,5 +1,5 @@
 //! `gaitcap capture`: the whole extraction on a frame folder or video, writing `capture.json` and the
-//! exports (BVH, glTF, GLB, USD, camera, contours) into one output folder.
+//! exports (BVH, glTF, GLB, USD, camera, contours) and `report.html` into one output folder.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -125,6 +125,9 @@ pub fn run(args: &Args) -> Result<()> {
         };
         write_all(staged.path(), &rig, capture, &export, Overwrite::Refuse)?;
     }
+    bar.set_message("writing report.html");
+    crate::report::html::write(&staged.path().join("report.html"), capture, &args.input)
+        .context("cannot write report.html")?;
     let dir = staged.commit()?;
     bar.finish_and_clear();
     let gait = &capture.extras["gait"];
