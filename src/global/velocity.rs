@@ -77,7 +77,7 @@ const WHITENING: f32 = 0.5;
 /// Cross-correlation at lag `lag` frames, summed over frames and bands: entry `d + cols − 1` holds the shift
 /// `d` in columns (`d` in `−(cols−1)..=cols−1`). Each band row is differentiated along x first (removing
 /// the broad component of large objects) and the summed cross-power spectrum is partly whitened
-/// ([`WHITENING`]), so every coherent motion gives a sharp peak.
+/// (`WHITENING`), so every coherent motion gives a sharp peak.
 pub fn lag_spectrum(p: &Projections, lag: usize) -> Vec<f64> {
     let n = p.data.len();
     let len = (2 * p.cols).next_power_of_two();

@@ -1,7 +1,7 @@
 //! Synthetic walker with ground truth: frames, silhouette masks and `truth.json` for every accuracy test.
 //!
 //! [`render`] draws a side-on walker from a seed and returns the frames, their gray versions, the walker's
-//! silhouette masks and the truth ([`Capture`] with format [`TRUTH_FORMAT`]); [`write`] stores them as
+//! silhouette masks and the truth ([`Capture`] with format [`TRUTH_FORMAT`]); [`write()`] stores them as
 //! `frames/000000.png`, `masks/000000.png` and `truth.json` (the `gaitcap synth` command).
 //!
 //! Every seed draws its own person (see `walker.rs` for the ranges): stature 1.5-1.95 m, pixel height 0.45-0.6
@@ -124,7 +124,7 @@ pub struct SynthConfig {
     pub trousers: Trousers,
     /// Seed: the same seed gives the same person, motion and images on every run and machine. Default 1.
     pub seed: u64,
-    /// Format of the written frames (used by [`write`] only). Default PNG.
+    /// Format of the written frames (used by [`write()`] only). Default PNG.
     pub format: FrameFormat,
 }
 
