@@ -1066,7 +1066,42 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     } else {
         vec![true; valid.len()]
     };
-    let step = match step_period_masked(&signal, &valid, f0, (min_step, max_step)) {
+    // Where the feet band is weakly periodic (grass, shadows and clutter at the feet outdoors), try the taller
+    // band up to the knees as the paper does and keep whichever is more periodic.
+    let feet = step_period_masked(&signal, &valid, f0, (min_step, max_step));
+    let weak = feet
+        .as_ref()
+        .map_or(true, |s| s.periodicity < WEAK_PERIODICITY);
+    let feet = if weak {
+        let tall = LegRegion {
+            top: WINTER.knee_height,
+            ..*lr
+        };
+        let knee_signal: Vec<f64> = (f0..=f1)
+            .into_par_iter()
+            .map(|t| {
+                leg_fraction(
+                    &frames[t],
+                    b1.centre_x + x_at(t as f64),
+                    b1.bottom,
+                    hh,
+                    &tall,
+                )
+                .0
+            })
+            .collect();
+        match (
+            feet,
+            step_period_masked(&knee_signal, &valid, f0, (min_step, max_step)),
+        ) {
+            (Ok(a), Ok(b)) => Ok(if b.periodicity > a.periodicity { b } else { a }),
+            (Err(_), Ok(b)) => Ok(b),
+            (a, Err(_)) => a,
+        }
+    } else {
+        feet
+    };
+    let step = match feet {
         Ok(s) => s,
         Err(PeriodIssue::NoPeak { best }) => return Err(no_period(best)),
         Err(PeriodIssue::TooShort { needed, .. }) => {
@@ -1083,8 +1118,6 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     if step.periodicity < config.min_periodicity {
         return Err(no_period(step.periodicity));
     }
-    // Below this the autocorrelation peak is barely above the noise of a 2-3 step signal.
-    const WEAK_PERIODICITY: f64 = 0.3;
     if step.periodicity < WEAK_PERIODICITY {
         warnings.push(GlobalWarning::WeakPeriodicity {
             periodicity: step.periodicity,
@@ -1272,6 +1305,9 @@ fn longest_run(flags: &[bool]) -> Option<(usize, usize)> {
     }
     best
 }
+
+/// Below this periodicity the autocorrelation peak is barely above the noise of a 2-3 step signal.
+const WEAK_PERIODICITY: f64 = 0.3;
 
 /// Frames whose leg-region edge energy exceeds this multiple of the median are taken to hold another moving
 /// object and are left out of the period search. Measured on 10 synthetic sequences: the walker's own
