@@ -110,6 +110,13 @@ fn run(seed: u64) -> Row {
     }
 }
 
+fn mean(rows: &[Row], f: impl Fn(&Row) -> f64) -> f64 {
+    rows.iter().map(f).sum::<f64>() / rows.len() as f64
+}
+
+/// 20 seeds mixing plain and cluttered backgrounds, both directions, distractors and wide trousers (the
+/// scene of each seed is in `scene`). Prints the per-seed table (`-- --nocapture`) and asserts the levels
+/// gaitcap reaches: see README.md for the measured table.
 #[test]
 fn capture_beats_the_rigid_model_and_the_prior() {
     let n: u64 = std::env::var("GAITCAP_SEEDS")
@@ -118,23 +125,24 @@ fn capture_beats_the_rigid_model_and_the_prior() {
         .unwrap_or(20);
     let rows: Vec<Row> = (1..=n).map(run).collect();
     println!(
-        "{:<34} {:>22} {:>22} {:>22} {:>7} {:>6}",
-        "scene",
-        "prior hip/knee/ankle",
-        "rigid hip/knee/ankle",
-        "final hip/knee/ankle",
+        "{:<34} {:>17} {:>17} {:>17} {:>6} {:>6} {:>5}",
+        "scene (RMS deg)",
+        "prior hip/kn/ank",
+        "rigid hip/kn/ank",
+        "final hip/kn/ank",
         "2D %H",
-        "cover"
+        "cover",
+        "swap"
     );
+    let f = |e: &Evaluation| {
+        format!(
+            "{:5.1} {:5.1} {:5.1}",
+            e.angles.hip.rms, e.angles.knee.rms, e.angles.ankle.rms
+        )
+    };
     for r in &rows {
-        let f = |e: &Evaluation| {
-            format!(
-                "{:5.1} {:5.1} {:5.1}",
-                e.angles.hip.rms, e.angles.knee.rms, e.angles.ankle.rms
-            )
-        };
         println!(
-            "{:<34} {:>22} {:>22} {:>22} {:>7.2} {:>6.2} {:>5} {}",
+            "{:<34} {:>17} {:>17} {:>17} {:>6.2} {:>6.2} {:>5}  {}",
             r.name,
             f(&r.prior),
             f(&r.rigid),
@@ -143,6 +151,73 @@ fn capture_beats_the_rigid_model_and_the_prior() {
             r.capture.coverage,
             r.capture.legs_swapped,
             r.diag
+        );
+    }
+    type Pick = fn(&Evaluation) -> f64;
+    let joints: [(&str, Pick); 3] = [
+        ("hip", |e| e.angles.hip.rms),
+        ("knee", |e| e.angles.knee.rms),
+        ("ankle", |e| e.angles.ankle.rms),
+    ];
+    let mut summary = String::from("mean RMS over seeds (deg):");
+    for (name, pick) in joints {
+        let (p, r, c) = (
+            mean(&rows, |x| pick(&x.prior)),
+            mean(&rows, |x| pick(&x.rigid)),
+            mean(&rows, |x| pick(&x.capture)),
+        );
+        summary += &format!(" {name} prior {p:.2} rigid {r:.2} final {c:.2};");
+        assert!(
+            c < r && c < p,
+            "{name}: the capture must beat the rigid model and the prior: {summary}"
+        );
+    }
+    let pelvis = mean(&rows, |x| x.capture.angles.pelvis_rotation.rms);
+    println!("{summary} pelvis rotation final {pelvis:.2}");
+    // Means over seeds: issue 5's targets (hip 4, knee 5, ankle 7, pelvis 3) and issue 4's for the rigid
+    // model (hip 6, knee 9, ankle 9).
+    assert!(
+        mean(&rows, |x| x.capture.angles.hip.rms) <= 4.0,
+        "{summary}"
+    );
+    assert!(
+        mean(&rows, |x| x.capture.angles.knee.rms) <= 5.0,
+        "{summary}"
+    );
+    assert!(
+        mean(&rows, |x| x.capture.angles.ankle.rms) <= 7.0,
+        "{summary}"
+    );
+    assert!(pelvis <= 3.0, "{summary}");
+    assert!(mean(&rows, |x| x.rigid.angles.hip.rms) <= 6.0, "{summary}");
+    assert!(mean(&rows, |x| x.rigid.angles.knee.rms) <= 9.0, "{summary}");
+    assert!(
+        mean(&rows, |x| x.rigid.angles.ankle.rms) <= 9.0,
+        "{summary}"
+    );
+    // Every seed: no left/right swap, the walker covered, joints where they are, no angle far off.
+    for r in &rows {
+        let c = &r.capture;
+        assert!(!c.legs_swapped, "{}: legs swapped", r.name);
+        assert!(c.direction_correct, "{}: direction", r.name);
+        assert!(c.coverage >= 0.95, "{}: coverage {:.3}", r.name, c.coverage);
+        assert!(
+            c.joints.median_pct <= 1.5,
+            "{}: 2-D joint median {:.2} %H",
+            r.name,
+            c.joints.median_pct
+        );
+        assert!(
+            c.angles.hip.rms <= 6.0 && c.angles.knee.rms <= 6.0 && c.angles.ankle.rms <= 7.0,
+            "{}: {:?}",
+            r.name,
+            c.angles
+        );
+        assert!(
+            c.period_error_frames.abs() <= 0.5,
+            "{}: period error {:.2}",
+            r.name,
+            c.period_error_frames
         );
     }
 }
