@@ -1,4 +1,5 @@
-//! glTF 2.0: a writer (`.gltf` with a sibling `.bin`, or single-file `.glb`) and a rig reader.
+//! glTF 2.0: a writer (`.gltf` with a sibling `.bin`, or single-file `.glb`), a rig reader, and
+//! [`rewrite_animation`], which puts a new animation on an existing document (a user's rig and mesh).
 //!
 //! The written asset has one node per joint (node `i` is joint `i`), a skin over all of them with
 //! inverse bind matrices, a skinned stick-figure mesh at the scene root (one thin box per bone,
@@ -25,6 +26,7 @@
 //! the full [`Camera`](crate::Camera) as `{"gaitcap": {...}}`, so [`read`] can restore both.
 
 mod read;
+mod rewrite;
 mod write;
 
 use std::path::PathBuf;
@@ -32,6 +34,7 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 pub use read::{read, GltfImport, MeshInfo};
+pub use rewrite::rewrite_animation;
 pub use write::write;
 
 use crate::{CameraError, MotionError};

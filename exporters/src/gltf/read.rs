@@ -532,7 +532,7 @@ fn read_floats(
 }
 
 /// Buffer data: the GLB blob, data: URIs, or files next to `path`.
-fn load_buffers(
+pub(super) fn load_buffers(
     document: &gltf::Document,
     blob: Option<Vec<u8>>,
     path: &Path,
@@ -578,7 +578,7 @@ fn load_buffers(
 }
 
 /// The parent of every node; errors on a node with two parents or a cycle.
-fn node_parents(document: &gltf::Document) -> Result<Vec<Option<usize>>, GltfError> {
+pub(super) fn node_parents(document: &gltf::Document) -> Result<Vec<Option<usize>>, GltfError> {
     let count = document.nodes().count();
     let mut parent = vec![None; count];
     for node in document.nodes() {
@@ -609,12 +609,12 @@ fn node_parents(document: &gltf::Document) -> Result<Vec<Option<usize>>, GltfErr
     Ok(parent)
 }
 
-fn node_name(node: &gltf::Node) -> String {
+pub(super) fn node_name(node: &gltf::Node) -> String {
     node.name()
         .map_or_else(|| format!("joint_{}", node.index()), str::to_string)
 }
 
-fn node_matrix((t, r, s): ([f32; 3], [f32; 4], [f32; 3])) -> DMat4 {
+pub(super) fn node_matrix((t, r, s): ([f32; 3], [f32; 4], [f32; 3])) -> DMat4 {
     let d = |v: [f32; 3]| DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
     let q = DQuat::from_xyzw(
         f64::from(r[0]),
@@ -632,7 +632,7 @@ fn decompose(m: DMat4) -> (DVec3, DQuat, DVec3) {
 }
 
 /// Rotation (scale removed) and translation of a world matrix.
-fn rigid(m: DMat4) -> (DQuat, DVec3) {
+pub(super) fn rigid(m: DMat4) -> (DQuat, DVec3) {
     let (_, r, t) = m.to_scale_rotation_translation();
     (r.normalize(), t)
 }

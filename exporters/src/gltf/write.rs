@@ -32,27 +32,42 @@ pub fn write(
     options: &GltfOptions,
 ) -> Result<(), GltfError> {
     let path = path.as_ref();
+    let bin_name = bin_name_for(path, options.binary)?;
+    let (root, bin) = build(skeleton, motion, camera, options, bin_name.as_deref())?;
+    save(path, &root, bin, bin_name.as_deref())
+}
+
+/// The `.bin` file name beside `path` (`None` for binary output), after checking that the extension agrees
+/// with `binary`.
+pub(super) fn bin_name_for(path: &Path, binary: bool) -> Result<Option<String>, GltfError> {
     let extension = path.extension().map(|e| e.to_ascii_lowercase());
     let mismatch = match extension.as_ref().and_then(|e| e.to_str()) {
-        Some("glb") => !options.binary,
-        Some("gltf") => options.binary,
+        Some("glb") => !binary,
+        Some("gltf") => binary,
         _ => false,
     };
     if mismatch {
         return Err(GltfError::Extension {
             path: path.to_path_buf(),
-            binary: options.binary,
+            binary,
         });
     }
-    let bin_name = if options.binary {
-        None
-    } else {
+    Ok((!binary).then(|| {
         let stem = path
             .file_stem()
             .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-        Some(format!("{stem}.bin"))
-    };
-    let (root, bin) = build(skeleton, motion, camera, options, bin_name.as_deref())?;
+        format!("{stem}.bin")
+    }))
+}
+
+/// Writes `root` and its single buffer `bin`: a `.glb` when `bin_name` is `None`, else `.gltf` JSON at
+/// `path` and the buffer in `bin_name` beside it.
+pub(super) fn save(
+    path: &Path,
+    root: &json::Root,
+    bin: Vec<u8>,
+    bin_name: Option<&str>,
+) -> Result<(), GltfError> {
     let io = |source| GltfError::Io {
         path: path.to_path_buf(),
         source,
@@ -66,7 +81,7 @@ pub fn write(
                     version: 2,
                     length: 0,
                 },
-                json: Cow::Owned(json::serialize::to_vec(&root).map_err(document)?),
+                json: Cow::Owned(json::serialize::to_vec(root).map_err(document)?),
                 bin: Some(Cow::Owned(bin)),
             };
             let bytes = glb
@@ -75,7 +90,7 @@ pub fn write(
             std::fs::write(path, bytes).map_err(io)?;
         }
         Some(name) => {
-            let mut text = json::serialize::to_vec_pretty(&root).map_err(document)?;
+            let mut text = json::serialize::to_vec_pretty(root).map_err(document)?;
             text.push(b'\n');
             std::fs::write(path, text).map_err(io)?;
             let bin_path = path.with_file_name(name);
@@ -89,9 +104,9 @@ pub fn write(
 }
 
 /// Collects buffer data and the objects that describe it.
-struct Builder {
-    root: json::Root,
-    bin: Vec<u8>,
+pub(super) struct Builder {
+    pub(super) root: json::Root,
+    pub(super) bin: Vec<u8>,
 }
 
 /// One accessor's description.
@@ -136,7 +151,7 @@ impl Builder {
         })
     }
 
-    fn floats(
+    pub(super) fn floats(
         &mut self,
         values: &[f32],
         kind: json::accessor::Type,
@@ -182,16 +197,16 @@ fn f32_value(v: f32) -> Value {
         .map_or(Value::Null, |x| value!(x))
 }
 
-fn quat_array(q: Quat) -> [f32; 4] {
+pub(super) fn quat_array(q: Quat) -> [f32; 4] {
     let q = q.normalize();
     [q.x, q.y, q.z, q.w]
 }
 
-fn to_quat(q: DQuat) -> Quat {
+pub(super) fn to_quat(q: DQuat) -> Quat {
     Quat::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize()
 }
 
-fn to_extras(v: &Value) -> Result<json::Extras, GltfError> {
+pub(super) fn to_extras(v: &Value) -> Result<json::Extras, GltfError> {
     serde_json::value::to_raw_value(v)
         .map(Some)
         .map_err(|e| GltfError::Document(e.to_string()))
@@ -496,7 +511,7 @@ pub(super) fn build(
 }
 
 /// The animation's `extras` (see the module docs).
-fn animation_extras(skeleton: &Skeleton, motion: &Motion) -> Value {
+pub(super) fn animation_extras(skeleton: &Skeleton, motion: &Motion) -> Value {
     let joints = skeleton.len();
     let confidence = motion.confidence.as_ref().map(|c| {
         c.chunks_exact(joints)
