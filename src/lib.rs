@@ -23,6 +23,7 @@ pub mod pipeline;
 pub mod plane;
 pub mod preprocess;
 pub mod report;
+pub mod retarget;
 pub mod rig;
 pub mod synth;
 #[cfg(test)]

@@ -32,6 +32,8 @@ enum Command {
     Export(commands::export::Args),
     /// Draw a capture's contours, skeleton and angles over its source frames (PNGs, optional mp4)
     Overlay(commands::overlay::Args),
+    /// Put a capture's motion on your rig (Mixamo, Rigify, UE5, SMPL, CMU or any BVH/glTF with a bone map)
+    Retarget(commands::retarget::Args),
     /// Render a synthetic side-on walker with ground truth (frames, masks, truth.json)
     Synth(commands::synth::Args),
 }
@@ -59,6 +61,7 @@ where
         Command::Eval(a) => commands::eval::run(&a),
         Command::Export(a) => commands::export::run(&a),
         Command::Overlay(a) => commands::overlay::run(&a),
+        Command::Retarget(a) => commands::retarget::run(&a),
         Command::Synth(a) => commands::synth::run(&a),
     };
     match result {

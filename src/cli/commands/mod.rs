@@ -5,4 +5,5 @@ pub mod eval;
 pub mod export;
 pub mod info;
 pub mod overlay;
+pub mod retarget;
 pub mod synth;
