@@ -36,6 +36,14 @@ enum Axes {
     XAlong,
 }
 
+/// Template rows: name, parent, world rest position, tip (see [`rows`]).
+type Template = [(
+    &'static str,
+    Option<&'static str>,
+    [f32; 3],
+    Option<[f32; 3]>,
+)];
+
 /// One joint: name, parent, world rest position (metres, Y up, facing +Z, left side at +X).
 struct Row {
     name: String,
@@ -46,7 +54,7 @@ struct Row {
 
 /// Rows from templates: names and parents with `%` (Left/Right), `#` (L/R) or `$` (l/r) are emitted for
 /// the left side as given and mirrored (x negated) for the right; others once. Centre rows first.
-fn rows(template: &[(&str, Option<&str>, [f32; 3], Option<[f32; 3]>)]) -> Vec<Row> {
+fn rows(template: &Template) -> Vec<Row> {
     let sided = |s: &str| s.contains(['%', '#', '$']);
     let fill = |s: &str, left: bool| {
         let (a, b, c) = if left {
@@ -116,8 +124,7 @@ fn skeleton(rows: &[Row], axes: Axes) -> Skeleton {
     let index = |n: &str| rows.iter().position(|r| r.name == n).unwrap();
     let world: Vec<Quat> = rows
         .iter()
-        .enumerate()
-        .map(|(i, r)| {
+        .map(|r| {
             let child = rows
                 .iter()
                 .find(|c| c.parent.as_deref() == Some(r.name.as_str()));
@@ -126,7 +133,6 @@ fn skeleton(rows: &[Row], axes: Axes) -> Skeleton {
                 (None, Some(t)) => t - r.position,
                 (None, None) => r.position - rows[index(r.parent.as_deref().unwrap())].position,
             };
-            let _ = i;
             frame(aim, axes)
         })
         .collect();
@@ -154,13 +160,6 @@ fn skeleton(rows: &[Row], axes: Axes) -> Skeleton {
         .collect();
     Skeleton::new(joints).unwrap()
 }
-
-type Template = [(
-    &'static str,
-    Option<&'static str>,
-    [f32; 3],
-    Option<[f32; 3]>,
-)];
 
 /// Mixamo: T-pose, 1.80 m, long legs (thigh 0.48, shin 0.44), `mixamorig:` names.
 const MIXAMO: &Template = &[

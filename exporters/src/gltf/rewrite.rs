@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{DMat4, DQuat};
+use glam::DMat4;
 use gltf_json as json;
 use json::validation::{Checked, USize64};
 use json::Index;
@@ -143,7 +143,7 @@ pub fn rewrite_animation(
                         (parent_world.inverse() * desired).to_scale_rotation_translation();
                     let (rest_scale, _, rest_translation) =
                         rest_local[n].to_scale_rotation_translation();
-                    let mut q = to_quat(DQuat::from(r).normalize());
+                    let mut q = to_quat(r.normalize());
                     if previous[k].is_some_and(|p| p.dot(q) < 0.0) {
                         q = -q;
                     }
