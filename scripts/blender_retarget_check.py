@@ -13,12 +13,15 @@ Blender's own importers (``import_anim.bvh`` with the rig's unit as ``global_sca
   out);
 - a GLB made from a rig with a skinned mesh still has that mesh (same vertex count) bound to the armature
   by an Armature modifier;
-- no bone head goes below the ground (Blender z >= -1 mm) at any keyed frame;
+- no head of a foot bone or of a bone below it (toes, toe ends, heel bones) goes more than 1 mm below the ground
+  (Blender z = 0, or the rig's rest sole where it is lower) at any keyed frame (other bones may: UE's ``root`` sits on the floor and carries the pelvis bob);
 - the same rig written as GLB, BVH and USD (UE5), and as BVH and GLB (CMU), puts every bone head at the same
-  world position in Blender at every captured frame, within 1 mm (Y-up to Z-up done by each importer).
+  world position in Blender, within 1 mm (Y-up to Z-up done by each importer), at every captured frame; between
+  a BVH and a glTF/USD only at frames more than 8 from a frame the capture left out (the BVH is retargeted with
+  the filled frames, which the foot pass smooths over).
 
-The binary is ``$GAITCAP_BIN``, else ``target/release/gaitcap`` (under ``$CARGO_TARGET_DIR`` if set), else
-``cargo run -q --release --``. Usage: ``blender_retarget_check.py [--out DIR] [--keep]``; exits 1 when a check
+The binary is ``$GAITCAP_BIN``, else ``cargo run -q --`` (the dev build that ``cargo test`` has just made in
+``scripts/test``, rebuilt by cargo if the sources changed). Usage: ``blender_retarget_check.py [--out DIR] [--keep]``; exits 1 when a check
 fails, naming file, frame and bone.
 """
 from __future__ import annotations
@@ -41,8 +44,18 @@ ROOT = Path(__file__).resolve().parent.parent
 CAPTURE = ROOT / "tests/golden/normative/capture.json"
 RIGS = ROOT / "samples/rigs"
 TOLERANCE_M = 1e-3
+#: Source frames this close to a frame the capture left out are not compared between BVH and glTF/USD.
+GAP_MARGIN = 8
 #: Metres per unit of the BVH files written for each rig (the rig's own unit; cm for glTF rigs).
 CMU_UNIT = 0.0254 / 0.45
+#: The rigs' foot bones (the ground check covers them and every bone below them).
+FEET = {
+    "mixamo": ("mixamorig:LeftFoot", "mixamorig:RightFoot"),
+    "rigify": ("foot.L", "foot.R"),
+    "ue5": ("foot_l", "foot_r"),
+    "smpl": ("L_Ankle", "R_Ankle"),
+    "cmu": ("LeftFoot", "RightFoot"),
+}
 #: (rig file, output file, metres per BVH unit of the output, group for the cross-format comparison)
 RUNS = [
     ("mixamo.bvh", "mixamo_from_bvh.bvh", 0.01, None),
@@ -61,11 +74,7 @@ def gaitcap_command() -> list:
     """The command that runs gaitcap (see the module docs)."""
     if os.environ.get("GAITCAP_BIN"):
         return [os.environ["GAITCAP_BIN"]]
-    target = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
-    binary = target / "release" / "gaitcap"
-    if binary.is_file():
-        return [str(binary)]
-    return ["cargo", "run", "-q", "--release", "--"]
+    return ["cargo", "run", "-q", "--bin", "gaitcap", "--"]
 
 
 def gltf_json(path: Path) -> dict:
@@ -164,10 +173,22 @@ def check_one(bpy, path: Path, rig: Path, bvh_unit, capture: dict) -> tuple:
         else:
             notes.append(f"the rig's mesh kept ({vertices} vertices, Armature modifier)")
     got = heads(bpy, arm, sorted(to_source))
-    low = min((p[2], f, b) for f, per in got.items() for b, p in per.items())
+    family = rig.stem.split("_")[0]
+    feet = set()
+    for name in FEET[family]:
+        name = usd_identifier(name) if kind == ".usda" else name
+        bone = arm.data.bones.get(name)
+        if bone is None:
+            errs.append(f"{label}: no foot bone {name}")
+            continue
+        feet |= {name} | {b.name for b in bone.children_recursive}
+    # The ground: z = 0, or the rig's rest sole where it stands lower (the CMU rig's toes are at -1 cm).
+    ground = min([0.0] + [float((arm.matrix_world @ arm.data.bones[b].head_local)[2]) for b in feet])
+    low = min(((p[2] - ground, f, b) for f, per in got.items() for b, p in per.items() if b in feet),
+              default=(0.0, None, None))
     if low[0] < -TOLERANCE_M:
         errs.append(f"{label}: bone {low[2]} is {-1000 * low[0]:.1f} mm below the ground at Blender frame {low[1]}")
-    notes.append(f"lowest bone head {1000 * low[0]:+.1f} mm")
+    notes.append(f"lowest head of a foot bone {1000 * low[0]:+.1f} mm above the ground (z = {1000 * ground:+.1f} mm)")
     by_source = {to_source[f]: per for f, per in got.items()}
     return by_source, notes, errs
 
@@ -212,9 +233,16 @@ def main(argv=None) -> int:
                 groups.setdefault(group, []).append((name, positions))
         for group, members in groups.items():
             (ref_name, ref), others = members[0], members[1:]
+            captured = [f["index"] for f in capture["per_frame"]]
+            gaps = sorted(set(range(captured[0], captured[-1] + 1)) - set(captured))
             for name, positions in others:
                 worst = (0.0, None, None)
-                for frame, per in ref.items():
+                # A BVH has the frames the capture left out, retargeted with them (the foot pass smooths over
+                # +-6 frames), so BVH and glTF/USD agree only away from the gaps.
+                mixed = name.endswith(".bvh") != ref_name.endswith(".bvh")
+                frames = [f for f in ref if not (mixed and any(abs(f - g) <= GAP_MARGIN for g in gaps))]
+                for frame in frames:
+                    per = ref[frame]
                     for bone, p in per.items():
                         q = positions.get(frame, {}).get(bone)
                         if q is None:
@@ -225,7 +253,8 @@ def main(argv=None) -> int:
                         if d > worst[0]:
                             worst = (d, frame, bone)
                 status = "ok" if worst[0] <= TOLERANCE_M else "FAIL"
-                print(f"{status} {name} vs {ref_name}: largest bone-head difference {1000 * worst[0]:.3f} mm"
+                print(f"{status} {name} vs {ref_name}: largest bone-head difference {1000 * worst[0]:.3f} mm over "
+                      f"{len(frames)} source frames"
                       f"{'' if worst[1] is None else f' (source frame {worst[1]}, {worst[2]})'}", flush=True)
                 ok &= worst[0] <= TOLERANCE_M
     finally:

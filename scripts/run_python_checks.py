@@ -12,6 +12,8 @@ written by ``tests/reference_joints.rs``:
 - usd-core's UsdValidation and a UsdSkel read-back (``scripts/validate_usd.py``),
 - Blender 5.0.1's BVH, glTF and USD importers (``scripts/blender_import_check.py``),
 - three.js GLTFLoader + AnimationMixer in headless Chromium (``scripts/threejs_check.mjs``),
+- the golden capture retargeted onto ``samples/rigs/`` by the ``gaitcap`` binary and imported into Blender
+  (``scripts/blender_retarget_check.py``, through ``cargo run``, or ``$GAITCAP_BIN``),
 - and each of them run on deliberately broken copies, where it must fail (``scripts/self_test_checks.py``).
 
 Usage: ``run_python_checks.py [--only TEXT] [--list]``; ``--only`` runs the checks whose name contains TEXT.
@@ -47,6 +49,8 @@ CHECKS = [
      [PY, "scripts/blender_import_check.py", "--dir", GOLDEN]),
     ("Blender 5.0.1: BVH, GLB, glTF and USD imports match the reference joints (rtl)",
      [PY, "scripts/blender_import_check.py", "--dir", RTL, "--reference", f"{RTL}/joints.json"]),
+    ("Blender 5.0.1: retargeted BVH, glTF, GLB and USD on the sample rigs keep the rigs' bones, frames and mesh",
+     [PY, "scripts/blender_retarget_check.py"]),
     ("three.js in headless Chromium: walk.glb bones match the reference joints (normative)",
      [NODE, "scripts/threejs_check.mjs", f"{GOLDEN}/walk.glb"]),
     ("three.js in headless Chromium: walk.glb bones match the reference joints (rtl)",

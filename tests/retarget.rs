@@ -978,3 +978,21 @@ fn errors_are_clear() {
     let e = retarget::write_output(Path::new("out.fbx"), &rig, &r, Overwrite::Refuse).unwrap_err();
     assert!(e.to_string().contains(".bvh, .gltf, .glb or .usda"), "{e}");
 }
+
+#[test]
+fn bvh_output_of_a_capture_with_a_gap_keeps_feet_above_ground() {
+    // The golden capture leaves frame 20 out; BVH needs it, so the command line retargets the filled motion.
+    let capture = gaitcap::capture::Capture::read(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/normative/capture.json"),
+    )
+    .unwrap();
+    let mut src = rig::build(&capture, &RigConfig::default()).unwrap();
+    src.motion = src.motion.to_contiguous();
+    for file in ["smpl.glb", "ue5_mannequin.glb"] {
+        let rig = retarget::load_rig(&samples().join(file), RigUnits::Auto).unwrap();
+        let map = bone_map::resolve(&rig.skeleton, None, None).unwrap();
+        let r = retarget::retarget(&src, &rig.skeleton, &map, &RetargetOptions::default()).unwrap();
+        let low = r.min_foot_height(&r.motion);
+        assert!(low >= -0.001, "{file}: {low}");
+    }
+}

@@ -24,7 +24,8 @@
 //!    rig does not inherit the slip ([`RetargetOptions::correct_source_slip`]; [`Report::source_slip_m`]).
 //! 6. **Foot contact** (post-pass, [`RetargetOptions::foot_ik`]): stance runs from each heel strike to the
 //!    next toe-off of that foot (the capture's gait events). The foot rolls without slipping: of its contact
-//!    points (the heel point under the ankle on the sole, the ball = toe joint, and the toe tip) the lowest
+//!    points (the heel point under the ankle on the sole, every joint below the foot and the BVH end sites
+//!    below it: ball, toe end, a heel bone) the lowest
 //!    is the pivot, held at its horizontal place while the foot's rotation follows the source, and the pivot
 //!    passes to the next point when that one gets lower. Vertically the pivot is put on the ground (`y` =
 //!    the rig's rest sole height) when the transferred foot is within 1 cm of it, left where it is beyond
@@ -300,8 +301,10 @@ pub struct Leg {
     pub shin: usize,
     /// Foot bone.
     pub foot: usize,
-    /// The foot's contact points in the foot bone's frame: heel (on the sole under the ankle), ball, toe tip.
-    pub contacts: [Vec3; 3],
+    /// The foot's contact points in the foot bone's frame: the heel point (on the sole under the ankle), then
+    /// the head of every joint below the foot (ball, toe end, Rigify's heel bone ...) and the ends of the
+    /// leaves below it where the file gives them (the foot's own tip when it has no children).
+    pub contacts: Vec<Vec3>,
 }
 
 /// A stance phase: motion frames `first..=last` of one foot.
@@ -386,9 +389,9 @@ impl Retargeted {
     }
 
     /// World positions of the foot contact points (heel, ball, toe tip) of `leg` in the aligned frame.
-    pub fn contact_points(&self, world: &[(Quat, Vec3)], leg: &Leg) -> [Vec3; 3] {
+    pub fn contact_points(&self, world: &[(Quat, Vec3)], leg: &Leg) -> Vec<Vec3> {
         let (r, p) = world[leg.foot];
-        leg.contacts.map(|c| p + r * c)
+        leg.contacts.iter().map(|c| p + r * *c).collect()
     }
 
     /// Largest angle, in degrees, between each mapped bone's direction on the rig (`motion`) and on the
@@ -418,7 +421,7 @@ impl Retargeted {
             .iter()
             .map(|s| {
                 let leg = &self.legs[side_index(s.side)];
-                let mut first: [Option<Vec3>; 3] = [None; 3];
+                let mut first: Vec<Option<Vec3>> = vec![None; leg.contacts.len()];
                 let mut slide = 0.0f32;
                 for world in &worlds[s.first..=s.last] {
                     for (k, p) in self.contact_points(world, leg).iter().enumerate() {
@@ -556,41 +559,56 @@ fn positions(skeleton: &Skeleton, world: &[Quat], root_position: Vec3) -> Vec<Ve
     p
 }
 
-/// The foot's contact points in its own frame (heel on the sole under the ankle, ball = toe joint, toe tip;
-/// without a toe, the foot's tip for both) and the rest sole height (lowest of them).
+/// The foot's contact points in its own frame and the rest sole height (the lowest of them at rest): the
+/// heel point on the sole under the ankle (from the rest pose), then the head of every joint below the foot
+/// and the end of every leaf below it that the file gives (BVH End Site), or the foot's own tip when it has
+/// no children, taken at `pose` (world
+/// rotations and positions of a transferred frame: the toe's rotation relative to the foot there is the
+/// one the transfer keeps in every frame).
 fn contact_locals(
     skeleton: &Skeleton,
     rest: &[Vec3],
     rest_world: &[Quat],
+    pose: &[(Quat, Vec3)],
     foot: usize,
-    toe: Option<usize>,
-) -> ([Vec3; 3], f32) {
-    let foot_rest = rest[foot];
-    let (ball, tip) = match toe {
-        Some(t) => (rest[t], rest[t] + rest_world[t] * skeleton.tip(t)),
-        None => {
-            let end = foot_rest + rest_world[foot] * skeleton.tip(foot);
-            (end, end)
+) -> (Vec<Vec3>, f32) {
+    let below: Vec<usize> = (0..skeleton.len())
+        .filter(|&k| is_ancestor(skeleton, foot, k))
+        .collect();
+    let points = |rot: &dyn Fn(usize) -> Quat, pos: &dyn Fn(usize) -> Vec3| -> Vec<Vec3> {
+        let mut out: Vec<Vec3> = below.iter().map(|&k| pos(k)).collect();
+        // Leaf ends only where the file gives them (BVH End Sites), not guessed; a foot with nothing below
+        // it has its guessed tip, the only second point there is.
+        for &k in &below {
+            if skeleton.children(k).is_empty() {
+                if let Some(tip) = skeleton.joints()[k].tip_m {
+                    out.push(pos(k) + rot(k) * tip);
+                }
+            }
         }
+        if below.is_empty() {
+            out.push(pos(foot) + rot(foot) * skeleton.tip(foot));
+        }
+        out
     };
-    let ground = ball.y.min(tip.y).min(foot_rest.y);
-    let heel = Vec3::new(foot_rest.x, ground, foot_rest.z);
-    let inv = rest_world[foot].inverse();
-    (
-        [
-            inv * (heel - foot_rest),
-            inv * (ball - foot_rest),
-            inv * (tip - foot_rest),
-        ],
-        ground,
-    )
+    let at_rest = points(&|k| rest_world[k], &|k| rest[k]);
+    let ground = at_rest.iter().map(|p| p.y).fold(rest[foot].y, f32::min);
+    let heel = Vec3::new(rest[foot].x, ground, rest[foot].z);
+    let (foot_rot, foot_pos) = pose[foot];
+    let mut out = vec![rest_world[foot].inverse() * (heel - rest[foot])];
+    out.extend(
+        points(&|k| pose[k].0, &|k| pose[k].1)
+            .into_iter()
+            .map(|p| foot_rot.inverse() * (p - foot_pos)),
+    );
+    (out, ground)
 }
 
-/// Index of the lowest of three points.
-fn lowest(points: &[Vec3; 3]) -> usize {
-    (0..3)
+/// Index of the lowest point.
+fn lowest(points: &[Vec3]) -> usize {
+    (0..points.len())
         .min_by(|&a, &b| points[a].y.total_cmp(&points[b].y))
-        .expect("three points")
+        .expect("at least one point")
 }
 
 /// Two-bone IK: the knee for a hip at `hip`, an ankle goal `goal`, bone lengths `a` (thigh) and `b` (shin),
@@ -757,10 +775,21 @@ pub fn retarget(
     // Contact points per leg, in the foot's frame; ground = lowest rest contact point.
     let mut legs_vec = Vec::new();
     let mut ground_y = f32::MAX;
+    // The feet as the transfer poses them (the first frame; the toe keeps that pose relative to the foot).
+    let first_pose: Vec<(Quat, Vec3)> = {
+        let sw = world_of(src, &source.motion, 0);
+        let mut driven = vec![None; tgt.len()];
+        for (b, c) in bones.iter().zip(&carry) {
+            driven[b.target] = Some((sw[b.source].0 * *c).normalize());
+        }
+        let world = compose(&tgt, tgt_rest_world[0], &driven);
+        let pos = positions(&tgt, &world, tgt.joints()[0].offset_m);
+        world.into_iter().zip(pos).collect()
+    };
     for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
         let foot = need(&format!("foot_{s}"))?;
-        let toe = tgt_of(&format!("toe_{s}"));
-        let (contacts, ground) = contact_locals(&tgt, &tgt_rest, &tgt_rest_world, foot, toe);
+        let (contacts, ground) =
+            contact_locals(&tgt, &tgt_rest, &tgt_rest_world, &first_pose, foot);
         ground_y = ground_y.min(ground);
         legs_vec.push(Leg {
             side,
@@ -787,10 +816,9 @@ pub fn retarget(
     let mut src_contacts = Vec::new();
     for side in ["l", "r"] {
         let foot = src_index(&format!("foot_{side}")).expect("our rig has feet");
-        let toe = src_index(&format!("toe_{side}"));
         src_contacts.push((
             foot,
-            contact_locals(src, &src_rest, &src_rest_world, foot, toe),
+            contact_locals(src, &src_rest, &src_rest_world, &src_worlds[0], foot),
         ));
     }
     let mut report = Report::default();
@@ -798,9 +826,9 @@ pub fn retarget(
     let mut source_root = captured_root.clone();
     for (li, (foot, (locals, _))) in src_contacts.iter().enumerate() {
         for st in stances.iter().filter(|st| side_index(st.side) == li) {
-            let points = |f: usize| {
+            let points = |f: usize| -> Vec<Vec3> {
                 let (r, p) = src_worlds[f][*foot];
-                locals.map(|c| p + r * c)
+                locals.iter().map(|c| p + r * *c).collect()
             };
             let mut anchor: Option<(usize, Vec3)> = None;
             for f in st.first..=st.last {
@@ -831,7 +859,7 @@ pub fn retarget(
                     let (r, p) = src_worlds[g][*foot];
                     p + r * locals[k] - captured_root[g]
                 };
-                let now: [Vec3; 3] = std::array::from_fn(|k| rel(f, k));
+                let now: Vec<Vec3> = (0..locals.len()).map(|k| rel(f, k)).collect();
                 let k = lowest(&now);
                 let d = rel(f - 1, k) - now[k];
                 step += Vec3::new(d.x, 0.0, d.z);
@@ -1048,7 +1076,12 @@ fn foot_pass(
     let mut stance_goal: Vec<Vec<Option<Vec3>>> = vec![vec![None; frames]; 2];
     let mut blend: Vec<Vec<Option<Vec3>>> = vec![vec![None; frames]; 2];
     for (li, leg) in legs.iter().enumerate() {
-        let offsets = |f: usize| leg.contacts.map(|c| worlds[f][leg.foot] * c);
+        let offsets = |f: usize| -> Vec<Vec3> {
+            leg.contacts
+                .iter()
+                .map(|c| worlds[f][leg.foot] * *c)
+                .collect()
+        };
         let goals = &mut stance_goal[li];
         let mut weight = vec![0.0f32; frames];
         for s in stances.iter().filter(|s| side_index(s.side) == li) {
@@ -1142,7 +1175,11 @@ fn foot_pass(
     for (li, leg) in legs.iter().enumerate() {
         let (thigh_len, shin_len) = lengths(leg);
         for f in 0..frames {
-            let c = leg.contacts.map(|v| worlds[f][leg.foot] * v);
+            let c: Vec<Vec3> = leg
+                .contacts
+                .iter()
+                .map(|v| worlds[f][leg.foot] * *v)
+                .collect();
             let mut goal = stance_goal[li][f]
                 .or_else(|| blend[li][f].map(|d| fk_pos[f][leg.foot] + d))
                 .unwrap_or(pos[f][leg.foot]);
@@ -1210,7 +1247,9 @@ impl OutputFormat {
 /// Writes `result` (made for `rig`) to `output`: BVH in the rig's own units when the rig is a BVH (else
 /// centimetres), glTF as the rig's own document with the new animation when the rig is glTF (its mesh,
 /// skin and materials kept) or as our skinned stick figure on the rig's hierarchy otherwise, USD with our
-/// stick figure. Files are staged and moved into place only when complete; existing files are refused
+/// stick figure. BVH needs contiguous frames: frames missing from the motion are interpolated here, so
+/// retarget a [`Motion::to_contiguous`] source for BVH (the command line does) to have the foot pass see
+/// them too. Files are staged and moved into place only when complete; existing files are refused
 /// unless `overwrite` is [`Overwrite::Force`]. Returns the files written.
 ///
 /// # Errors

@@ -49,7 +49,7 @@ pub struct Args {
 /// If the capture, rig or map cannot be read, the map misses required bones, or the output cannot be written.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
-    retarget::OutputFormat::of(&args.output)?;
+    let format = retarget::OutputFormat::of(&args.output)?;
     let capture = Capture::read(&args.capture)?;
     let source = rig::build(
         &capture,
@@ -59,6 +59,12 @@ pub fn run(args: &Args) -> Result<()> {
         },
     )
     .with_context(|| format!("cannot rig {}", args.capture.display()))?;
+    let mut source = source;
+    if format == retarget::OutputFormat::Bvh {
+        // BVH frames must follow each other: retarget the filled frames too, so that the foot pass sees them
+        // (interpolating after the foot pass could put a foot through the floor).
+        source.motion = source.motion.to_contiguous();
+    }
     let target = retarget::load_rig(&args.rig, args.rig_units)?;
     let file = args.map.as_deref().map(MapFile::read).transpose()?;
     let map = retarget::bone_map::resolve(&target.skeleton, args.preset, file.as_ref())
