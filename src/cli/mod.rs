@@ -34,6 +34,8 @@ enum Command {
     Overlay(commands::overlay::Args),
     /// (Re)build the self-contained HTML report of a capture (angle curves, gait parameters, key frames)
     Report(commands::report::Args),
+    /// Put a capture's motion on your rig (Mixamo, Rigify, UE5, SMPL, CMU or any BVH/glTF with a bone map)
+    Retarget(commands::retarget::Args),
     /// Render a synthetic side-on walker with ground truth (frames, masks, truth.json)
     Synth(commands::synth::Args),
 }
@@ -62,6 +64,7 @@ where
         Command::Export(a) => commands::export::run(&a),
         Command::Overlay(a) => commands::overlay::run(&a),
         Command::Report(a) => commands::report::run(&a),
+        Command::Retarget(a) => commands::retarget::run(&a),
         Command::Synth(a) => commands::synth::run(&a),
     };
     match result {

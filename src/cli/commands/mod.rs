@@ -6,4 +6,5 @@ pub mod export;
 pub mod info;
 pub mod overlay;
 pub mod report;
+pub mod retarget;
 pub mod synth;
