@@ -10,25 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::capture::{Capture, FrameRecord, LegRecord};
 
-/// The walker's side.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Side {
-    /// Left leg.
-    Left,
-    /// Right leg.
-    Right,
-}
-
-/// Kind of gait event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// Initial contact of the heel.
-    HeelStrike,
-    /// The toes leave the ground.
-    ToeOff,
-}
+/// The walker's side and the kind of event: the exporters' types, so events pass to the files unchanged.
+pub use crate::exporters::{GaitEventKind as EventKind, Side};
 
 /// One gait event at a (sub-frame) time.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -22,9 +22,7 @@ use thiserror::Error;
 use crate::body::Proportions;
 use crate::capture::{Capture, FrameRecord, LegRecord};
 use crate::events::{self, EventKind, Side};
-use crate::exporters::{
-    Camera, GaitEvent, GaitEventKind, Joint, Motion, Pose, Projection, Side as ExSide, Skeleton,
-};
+use crate::exporters::{Camera, GaitEvent, Joint, Motion, Pose, Projection, Skeleton};
 use crate::model::body2d::LegGeometry;
 
 /// What the arms do.
@@ -321,14 +319,8 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
                 && frame_indices.last().is_some_and(|&b| i <= b)
         })
         .map(|e| GaitEvent {
-            kind: match e.kind {
-                EventKind::HeelStrike => GaitEventKind::HeelStrike,
-                EventKind::ToeOff => GaitEventKind::ToeOff,
-            },
-            side: match e.side {
-                Side::Left => ExSide::Left,
-                Side::Right => ExSide::Right,
-            },
+            kind: e.kind,
+            side: e.side,
             frame_index: e.frame.round() as u32,
         })
         .collect();

@@ -102,7 +102,7 @@ fn events_and_confidence_are_carried() {
         .motion
         .events
         .iter()
-        .filter(|e| e.kind == GaitEventKind::HeelStrike)
+        .filter(|e| e.kind == EventKind::HeelStrike)
         .count();
     assert!(hs >= 4, "{:?}", rig.motion.events);
     let c = rig.motion.frame_confidence(3).unwrap();
