@@ -73,6 +73,8 @@ CHECKS = [
      [PY, "scripts/self_test_checks.py"]),
     ("report.html of a capture of samples/synth-plain in headless Chromium: self-contained, images and plots render",
      "check_report"),
+    ("usd-core: walk_contours.usda of a capture of samples/synth-plain validates and reprojects onto the contours",
+     [PY, "scripts/validate_contours_usd.py", "--dir", OUT]),
 ] + [
     (f"Blender 5.0.1 re-render of walk.{ext} captured from samples/synth-plain: reprojection within 1 px",
      [PY, "scripts/blender_check.py", "--capture", f"{OUT}/capture.json", "--export", f"{OUT}/walk.{ext}",
