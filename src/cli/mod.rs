@@ -24,6 +24,8 @@ struct Cli {
 enum Command {
     /// Capture a walker from a frame folder or video: capture.json plus BVH, glTF, GLB and USD exports
     Capture(commands::capture::Args),
+    /// Time every stage and the whole capture (frames/s, with and without JPEG decoding, peak memory)
+    Bench(commands::bench::Args),
     /// Show the size, frame rate and length of a frame folder or video
     Info(commands::info::Args),
     /// Score captures against ground truth (per-joint angle RMS, 2-D joint error, coverage, period)
@@ -59,6 +61,7 @@ where
     };
     let result = match cli.command {
         Command::Capture(a) => commands::capture::run(&a),
+        Command::Bench(a) => commands::bench::run(&a),
         Command::Info(a) => commands::info::run(&a),
         Command::Eval(a) => commands::eval::run(&a),
         Command::Export(a) => commands::export::run(&a),
