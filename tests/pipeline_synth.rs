@@ -221,3 +221,94 @@ fn capture_beats_the_rigid_model_and_the_prior() {
         );
     }
 }
+
+/// Mean leg width (front-to-back contour distance) at each of the contour points, hip (0) to ankle (last),
+/// over all captured frames and both legs, as a percentage of the walker's height in pixels.
+fn mean_leg_shape(c: &Capture) -> Vec<f64> {
+    let n = c.per_frame[0].contours.left_leg.front.len();
+    let mut sum = vec![0.0; n];
+    let mut count = 0.0;
+    for f in &c.per_frame {
+        for leg in [&f.contours.left_leg, &f.contours.right_leg] {
+            for (i, (a, b)) in leg.front.iter().zip(&leg.back).enumerate() {
+                sum[i] += (a[0] - b[0]).hypot(a[1] - b[1]);
+            }
+            count += 1.0;
+        }
+    }
+    sum.iter()
+        .map(|s| 100.0 * s / count / c.subject.height_px)
+        .collect()
+}
+
+/// Eq. 10 of the paper: for each synthetic person (a seed draws the person), the standard deviation over
+/// sequences of that person (four scenes: plain and cluttered, both directions, a distractor) of the mean leg
+/// width at each leg-length index. The paper reports it for its database (Fig. 11); here it is printed and
+/// must stay small next to the width itself.
+#[test]
+fn leg_shape_is_consistent_across_sequences_of_one_person() {
+    let scenes = [
+        (Background::Plain, WalkDirection::Ltr, false),
+        (Background::Clutter, WalkDirection::Ltr, false),
+        (Background::Plain, WalkDirection::Rtl, false),
+        (Background::Clutter, WalkDirection::Ltr, true),
+    ];
+    println!("Eq. 10 leg-shape consistency (sigma over 4 sequences, % of height), hip -> ankle:");
+    let mut worst = 0.0f64;
+    for person in 1..=3u64 {
+        let shapes: Vec<Vec<f64>> = scenes
+            .iter()
+            .map(|&(background, direction, distractor)| {
+                let cfg = SynthConfig {
+                    seed: person,
+                    background,
+                    direction,
+                    distractor,
+                    ..SynthConfig::default()
+                };
+                let out = synth::render(&cfg).unwrap();
+                let seq = Sequence {
+                    info: SequenceInfo {
+                        width: cfg.width as usize,
+                        height: cfg.height as usize,
+                        fps: cfg.fps,
+                        frames: out.gray.len(),
+                        source: format!("synth person {person}").into(),
+                    },
+                    gray: out.gray,
+                    colour: None,
+                };
+                let res = pipeline::run(&seq, &PipelineConfig::default(), &mut |_| {}).unwrap();
+                mean_leg_shape(&res.capture)
+            })
+            .collect();
+        let n = shapes[0].len();
+        let k = shapes.len() as f64;
+        let mu: Vec<f64> = (0..n)
+            .map(|i| shapes.iter().map(|s| s[i]).sum::<f64>() / k)
+            .collect();
+        let sigma: Vec<f64> = (0..n)
+            .map(|i| {
+                (shapes.iter().map(|s| (s[i] - mu[i]).powi(2)).sum::<f64>() / (k - 1.0)).sqrt()
+            })
+            .collect();
+        let row: Vec<String> = sigma.iter().map(|s| format!("{s:.2}")).collect();
+        let rel = sigma
+            .iter()
+            .zip(&mu)
+            .map(|(s, m)| s / m)
+            .fold(0.0, f64::max);
+        println!(
+            "  person {person}: sigma {}  (mean width {:.1} %H, worst sigma/mean {:.1} %)",
+            row.join(" "),
+            mu.iter().sum::<f64>() / n as f64,
+            100.0 * rel
+        );
+        worst = worst.max(rel);
+    }
+    assert!(
+        worst < 0.15,
+        "leg shape varies by up to {:.1} % of its width between sequences of one person",
+        100.0 * worst
+    );
+}
