@@ -6,11 +6,13 @@ use std::path::Path;
 
 use glam::DMat4;
 use gltf_json as json;
-use json::validation::{Checked, USize64};
+use json::validation::USize64;
 use json::Index;
 
 use super::read::{load_buffers, node_matrix, node_name, node_parents};
-use super::write::{animation_extras, bin_name_for, quat_array, save, to_extras, to_quat, Builder};
+use super::write::{
+    animation_extras, bin_name_for, quat_array, save, to_extras, to_quat, Builder, Channels,
+};
 use super::{GltfError, GltfOptions};
 use crate::{Motion, Skeleton};
 
@@ -164,37 +166,16 @@ pub fn rewrite_animation(
 
     let times: Vec<f32> = (0..frames).map(|f| motion.time_s(f) as f32).collect();
     let input = b.floats(&times, json::accessor::Type::Scalar, true, None);
-    let mut samplers = Vec::new();
-    let mut channels = Vec::new();
-    let mut add = |output, node: usize, path| {
-        samplers.push(json::animation::Sampler {
-            input,
-            interpolation: Checked::Valid(json::animation::Interpolation::Linear),
-            output,
-            extensions: None,
-            extras: Default::default(),
-        });
-        channels.push(json::animation::Channel {
-            sampler: Index::new(samplers.len() as u32 - 1),
-            target: json::animation::Target {
-                node: Index::new(node as u32),
-                path: Checked::Valid(path),
-                extensions: None,
-                extras: Default::default(),
-            },
-            extensions: None,
-            extras: Default::default(),
-        });
-    };
+    let mut anim = Channels::new(input);
     let output = b.floats(&root_translation, json::accessor::Type::Vec3, false, None);
-    add(
+    anim.add(
         output,
         node_of_joint[0],
         json::animation::Property::Translation,
     );
     for (k, values) in rotations.iter().enumerate() {
         let output = b.floats(values, json::accessor::Type::Vec4, false, None);
-        add(
+        anim.add(
             output,
             node_of_joint[k],
             json::animation::Property::Rotation,
@@ -203,8 +184,8 @@ pub fn rewrite_animation(
     let extras = to_extras(&animation_extras(skeleton, motion))?;
     b.root.push(json::Animation {
         name: Some(options.animation_name.clone()),
-        channels,
-        samplers,
+        channels: anim.channels,
+        samplers: anim.samplers,
         extensions: None,
         extras,
     });

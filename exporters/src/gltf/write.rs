@@ -15,6 +15,50 @@ use crate::math::{bone_alignment, dquat, dvec3};
 use crate::stick::StickMesh;
 use crate::{Camera, Motion, Projection, Skeleton};
 
+/// The samplers and channels of one animation sharing a time input: each `add` makes a LINEAR sampler for
+/// `output` and the channel that drives `node`'s `path` with it.
+pub(super) struct Channels {
+    input: Index<json::Accessor>,
+    pub(super) samplers: Vec<json::animation::Sampler>,
+    pub(super) channels: Vec<json::animation::Channel>,
+}
+
+impl Channels {
+    pub(super) fn new(input: Index<json::Accessor>) -> Self {
+        Self {
+            input,
+            samplers: Vec::new(),
+            channels: Vec::new(),
+        }
+    }
+
+    pub(super) fn add(
+        &mut self,
+        output: Index<json::Accessor>,
+        node: usize,
+        path: json::animation::Property,
+    ) {
+        self.samplers.push(json::animation::Sampler {
+            input: self.input,
+            interpolation: Checked::Valid(json::animation::Interpolation::Linear),
+            output,
+            extensions: None,
+            extras: Default::default(),
+        });
+        self.channels.push(json::animation::Channel {
+            sampler: Index::new(self.samplers.len() as u32 - 1),
+            target: json::animation::Target {
+                node: Index::new(node as u32),
+                path: Checked::Valid(path),
+                extensions: None,
+                extras: Default::default(),
+            },
+            extensions: None,
+            extras: Default::default(),
+        });
+    }
+}
+
 /// Writes `motion` on `skeleton` (and the camera, if any) to `path` as glTF 2.0.
 ///
 /// With `options.binary` the file is a `.glb`; otherwise it is `.gltf` JSON and the buffer
@@ -437,35 +481,14 @@ pub(super) fn build(
     let frames = motion.frame_count();
     let times: Vec<f32> = (0..frames).map(|f| motion.time_s(f) as f32).collect();
     let input = b.floats(&times, json::accessor::Type::Scalar, true, None);
-    let mut samplers = Vec::new();
-    let mut channels = Vec::new();
-    let mut add = |output, node: usize, path| {
-        samplers.push(json::animation::Sampler {
-            input,
-            interpolation: Checked::Valid(json::animation::Interpolation::Linear),
-            output,
-            extensions: None,
-            extras: Default::default(),
-        });
-        channels.push(json::animation::Channel {
-            sampler: Index::new(samplers.len() as u32 - 1),
-            target: json::animation::Target {
-                node: Index::new(node as u32),
-                path: Checked::Valid(path),
-                extensions: None,
-                extras: Default::default(),
-            },
-            extensions: None,
-            extras: Default::default(),
-        });
-    };
+    let mut anim = Channels::new(input);
     let root_translation: Vec<f32> = motion
         .root_translation_m
         .iter()
         .flat_map(|t| (joints[0].offset_m + *t).to_array())
         .collect();
     let output = b.floats(&root_translation, json::accessor::Type::Vec3, false, None);
-    add(output, 0, json::animation::Property::Translation);
+    anim.add(output, 0, json::animation::Property::Translation);
     for i in 0..joints.len() {
         let mut previous: Option<Quat> = None;
         let mut values = Vec::with_capacity(frames * 4);
@@ -479,13 +502,13 @@ pub(super) fn build(
             values.extend(quat_array(q));
         }
         let output = b.floats(&values, json::accessor::Type::Vec4, false, None);
-        add(output, i, json::animation::Property::Rotation);
+        anim.add(output, i, json::animation::Property::Rotation);
     }
     let metadata = animation_extras(skeleton, motion);
     b.root.push(json::Animation {
         name: Some(options.animation_name.clone()),
-        channels,
-        samplers,
+        channels: anim.channels,
+        samplers: anim.samplers,
         extensions: None,
         extras: to_extras(&metadata)?,
     });
