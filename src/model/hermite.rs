@@ -46,15 +46,25 @@ impl PeriodicSpline {
         0.5 * (self.knot(i + 1) - self.knot(i - 1))
     }
 
+    /// The knot interval holding `phase`: the position `t` in it, end values and end tangents.
+    fn interval(&self, phase: f64) -> (f64, [f64; 4]) {
+        let u = phase.rem_euclid(1.0) * self.values.len() as f64;
+        let i = u.floor();
+        let k = i as isize;
+        (
+            u - i,
+            [
+                self.knot(k),
+                self.knot(k + 1),
+                self.tangent(k),
+                self.tangent(k + 1),
+            ],
+        )
+    }
+
     /// Value at `phase` (cycles; wrapped into [0, 1)).
     pub fn sample(&self, phase: f64) -> f64 {
-        let n = self.values.len() as f64;
-        let u = phase.rem_euclid(1.0) * n;
-        let i = u.floor();
-        let t = u - i;
-        let i = i as isize;
-        let (p0, p1) = (self.knot(i), self.knot(i + 1));
-        let (m0, m1) = (self.tangent(i), self.tangent(i + 1));
+        let (t, [p0, p1, m0, m1]) = self.interval(phase);
         let t2 = t * t;
         let t3 = t2 * t;
         (2.0 * t3 - 3.0 * t2 + 1.0) * p0
@@ -66,12 +76,7 @@ impl PeriodicSpline {
     /// Derivative with respect to phase (units per cycle).
     pub fn derivative(&self, phase: f64) -> f64 {
         let n = self.values.len() as f64;
-        let u = phase.rem_euclid(1.0) * n;
-        let i = u.floor();
-        let t = u - i;
-        let i = i as isize;
-        let (p0, p1) = (self.knot(i), self.knot(i + 1));
-        let (m0, m1) = (self.tangent(i), self.tangent(i + 1));
+        let (t, [p0, p1, m0, m1]) = self.interval(phase);
         let t2 = t * t;
         let d = (6.0 * t2 - 6.0 * t) * p0
             + (3.0 * t2 - 4.0 * t + 1.0) * m0
