@@ -61,20 +61,25 @@ fn prior_capture(truth: &Capture) -> Capture {
     c
 }
 
-fn run(seed: u64) -> Row {
-    let cfg = scene(seed);
-    let out = synth::render(&cfg).unwrap();
-    let seq = Sequence {
+/// The in-memory sequence of a synthetic render, as the frame reader would give it.
+fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
+    Sequence {
         info: SequenceInfo {
             width: cfg.width as usize,
             height: cfg.height as usize,
             fps: cfg.fps,
-            frames: out.gray.len(),
-            source: format!("synth seed {seed}").into(),
+            frames: gray.len(),
+            source: format!("synth seed {}", cfg.seed).into(),
         },
-        gray: out.gray,
+        gray,
         colour: None,
-    };
+    }
+}
+
+fn run(seed: u64) -> Row {
+    let cfg = scene(seed);
+    let out = synth::render(&cfg).unwrap();
+    let seq = sequence(&cfg, out.gray);
     let pcfg = PipelineConfig {
         height_m: out.truth.subject.height_m,
         ..PipelineConfig::default()
@@ -267,17 +272,7 @@ fn leg_shape_is_consistent_across_sequences_of_one_person() {
                     ..SynthConfig::default()
                 };
                 let out = synth::render(&cfg).unwrap();
-                let seq = Sequence {
-                    info: SequenceInfo {
-                        width: cfg.width as usize,
-                        height: cfg.height as usize,
-                        fps: cfg.fps,
-                        frames: out.gray.len(),
-                        source: format!("synth person {person}").into(),
-                    },
-                    gray: out.gray,
-                    colour: None,
-                };
+                let seq = sequence(&cfg, out.gray);
                 let res = pipeline::run(&seq, &PipelineConfig::default(), &mut |_| {}).unwrap();
                 mean_leg_shape(&res.capture)
             })
