@@ -112,10 +112,10 @@ impl Plane<f32> {
         if !(x >= 0.0 && y >= 0.0) {
             return 0.0;
         }
-        let x0 = x.floor();
-        let y0 = y.floor();
-        let (xi, yi) = (x0 as usize, y0 as usize);
-        if xi + 1 >= self.width || yi + 1 >= self.height {
+        // Truncation is the floor for x, y >= 0 (and `as` saturates on huge values), without libm's floorf.
+        let (xi, yi) = (x as usize, y as usize);
+        let (x0, y0) = (xi as f32, yi as f32);
+        if xi >= self.width.saturating_sub(1) || yi >= self.height.saturating_sub(1) {
             return self.get(xi, yi).unwrap_or(0.0);
         }
         let fx = x - x0;

@@ -13,7 +13,10 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::model::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
+use crate::angles::segment_direction;
+use crate::model::body2d::{
+    leg_joints, leg_outline, outline_level, outline_point, LegGeometry, LegWidths,
+};
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
 use crate::model::occlusion::Occlusion;
@@ -63,25 +66,60 @@ fn grid(range: f64, step: f64) -> Vec<f64> {
     (-n..=n).map(|i| f64::from(i) * step).collect()
 }
 
-/// Viterbi over frames: `data[k][s]` is the score of state `s` at frame `k` (higher is better),
-/// `states[s]` its offset vector; transitions cost `smoothness * |d - d'|^2`. Runs restart where frames are
-/// not consecutive (`breaks[k]` true when frame k does not follow frame k-1).
+/// A grid of offset states: every pair `(a[i], b[j])`, state index `i * b.len() + j`.
+#[derive(Clone, Debug)]
+struct StateGrid {
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl StateGrid {
+    fn len(&self) -> usize {
+        self.a.len() * self.b.len()
+    }
+
+    fn state(&self, s: usize) -> [f64; 2] {
+        [self.a[s / self.b.len()], self.b[s % self.b.len()]]
+    }
+}
+
+/// One max-plus step along one axis of the grid: `out[i] = max_p (src[p] - c (v[i] - v[p])^2)` with its
+/// arg-max, for the values `v` of that axis.
+fn max_plus(src: &[f64], v: &[f64], c: f64, out: &mut [f64], arg: &mut [usize]) {
+    for (i, (o, a)) in out.iter_mut().zip(arg.iter_mut()).enumerate() {
+        let mut best = (f64::MIN, 0);
+        for (p, &sv) in src.iter().enumerate() {
+            let val = sv - c * (v[i] - v[p]).powi(2);
+            if val > best.0 {
+                best = (val, p);
+            }
+        }
+        (*o, *a) = best;
+    }
+}
+
+/// Viterbi over frames: `data[k][s]` is the score of state `s` at frame `k` (higher is better) on the
+/// state grid; transitions cost `smoothness * (wa |da|^2 + wb |db|^2)`. Runs restart where frames are not
+/// consecutive (`breaks[k]` true when frame k does not follow frame k-1).
+///
+/// The transition cost is a sum of one term per axis, so the best predecessor is found one axis at a time
+/// (a separable max-plus transform): `na·nb·(na + nb)` operations per frame instead of `(na·nb)^2`, with
+/// the same optimum.
 fn viterbi(
     data: &[Vec<f64>],
-    states: &[[f64; 2]],
+    grid: &StateGrid,
     weights: [f64; 2],
     smoothness: f64,
     breaks: &[bool],
 ) -> Vec<usize> {
-    let n = states.len();
-    let trans: Vec<f64> = (0..n * n)
-        .map(|i| {
-            let (a, b) = (states[i / n], states[i % n]);
-            smoothness * (weights[0] * (a[0] - b[0]).powi(2) + weights[1] * (a[1] - b[1]).powi(2))
-        })
-        .collect();
+    let (na, nb) = (grid.a.len(), grid.b.len());
+    let n = grid.len();
+    let (ca, cb) = (smoothness * weights[0], smoothness * weights[1]);
     let mut acc: Vec<Vec<f64>> = Vec::with_capacity(data.len());
     let mut back: Vec<Vec<usize>> = Vec::with_capacity(data.len());
+    // Scratch: best over the b axis for each (predecessor a, current b), and along one a column.
+    let (mut inner, mut inner_arg) = (vec![0.0; n], vec![0usize; n]);
+    let (mut col, mut col_out, mut col_arg) = (vec![0.0; na], vec![0.0; na], vec![0usize; na]);
     for (k, d) in data.iter().enumerate() {
         if k == 0 || breaks[k] {
             acc.push(d.clone());
@@ -89,19 +127,29 @@ fn viterbi(
             continue;
         }
         let prev = &acc[k - 1];
-        let (row, from): (Vec<f64>, Vec<usize>) = (0..n)
-            .into_par_iter()
-            .map(|s| {
-                let mut best = (f64::MIN, 0);
-                for (p, pv) in prev.iter().enumerate() {
-                    let v = pv - trans[p * n + s];
-                    if v > best.0 {
-                        best = (v, p);
-                    }
-                }
-                (best.0 + d[s], best.1)
-            })
-            .unzip();
+        for i in 0..na {
+            let r = i * nb..(i + 1) * nb;
+            max_plus(
+                &prev[r.clone()],
+                &grid.b,
+                cb,
+                &mut inner[r.clone()],
+                &mut inner_arg[r],
+            );
+        }
+        let mut row = vec![0.0; n];
+        let mut from = vec![0usize; n];
+        for j in 0..nb {
+            for (i, c) in col.iter_mut().enumerate() {
+                *c = inner[i * nb + j];
+            }
+            max_plus(&col, &grid.a, ca, &mut col_out, &mut col_arg);
+            for i in 0..na {
+                let p = col_arg[i];
+                row[i * nb + j] = col_out[i] + d[i * nb + j];
+                from[i * nb + j] = p * nb + inner_arg[p * nb + j];
+            }
+        }
         acc.push(row);
         back.push(from);
     }
@@ -167,14 +215,11 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
     for leg in [Leg::Left, Leg::Right] {
         let far = leg != input.near;
         // Thigh and knee.
-        let states: Vec<[f64; 2]> = grid(cfg.hip_range_deg, cfg.hip_step_deg)
-            .into_iter()
-            .flat_map(|h| {
-                grid(cfg.knee_range_deg, cfg.knee_step_deg)
-                    .into_iter()
-                    .map(move |k| [h, k])
-            })
-            .collect();
+        let states = StateGrid {
+            a: grid(cfg.hip_range_deg, cfg.hip_step_deg),
+            b: grid(cfg.knee_range_deg, cfg.knee_step_deg),
+        };
+        let levels: Vec<(bool, f64)> = (0..n).map(|k| outline_level(k, n.max(4))).collect();
         let data: Vec<Vec<f64>> = input
             .frames
             .par_iter()
@@ -197,42 +242,42 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                     .collect();
                 let wsum: f64 = vis.iter().map(|v| v.0 + v.1).sum::<f64>().max(1e-9);
                 let norm = f64::from(ev.max.max(1e-6));
-                states
-                    .iter()
-                    .map(|[dh, dk]| {
-                        let knee = (p.knee_deg + dk).max(0.0);
-                        let j = leg_joints(
-                            hip,
-                            p.hip_deg + dh,
-                            knee,
-                            p.ankle_deg,
-                            &input.geometry,
-                            dir,
-                        );
-                        let (front, back) = leg_outline(&j, &input.widths, n, dir);
-                        let e: f64 = (0..n)
-                            .map(|i| {
-                                vis[i].0 * f64::from(ev.sample(front[i]))
-                                    + vis[i].1 * f64::from(ev.sample(back[i]))
-                            })
-                            .sum();
-                        e / wsum / norm - cfg.prior * (dh * dh + 0.25 * dk * dk)
-                    })
-                    .collect()
+                // The outline as `leg_outline` draws it, with the thigh's points summed once per thigh
+                // offset and only the shank's redone per knee offset.
+                let g = &input.geometry;
+                let term = |i: usize, a: DVec2, b: DVec2| {
+                    let (upper, u) = levels[i];
+                    let (f, bk) = outline_point(a, b, u, input.widths.along(upper, u), dir);
+                    vis[i].0 * f64::from(ev.sample(f)) + vis[i].1 * f64::from(ev.sample(bk))
+                };
+                let mut row = Vec::with_capacity(states.len());
+                for &dh in &states.a {
+                    let hip_deg = p.hip_deg + dh;
+                    let knee = hip + g.thigh * segment_direction(hip_deg, dir);
+                    let split = levels.iter().take_while(|l| l.0).count();
+                    let thigh: f64 = (0..split).map(|i| term(i, hip, knee)).sum();
+                    for &dk in &states.b {
+                        let knee_deg = (p.knee_deg + dk).max(0.0);
+                        let ankle = knee + g.shank * segment_direction(hip_deg - knee_deg, dir);
+                        let e = (split..levels.len()).fold(thigh, |e, i| e + term(i, knee, ankle));
+                        row.push(e / wsum / norm - cfg.prior * (dh * dh + 0.25 * dk * dk));
+                    }
+                }
+                row
             })
             .collect();
         let path = viterbi(&data, &states, [1.0, 0.25], cfg.smoothness, &breaks);
         for (k, f) in out.iter_mut().enumerate() {
-            let [dh, dk] = states[path[k]];
+            let [dh, dk] = states.state(path[k]);
             let p = pose_mut(f, leg);
             p.hip_deg += dh;
             p.knee_deg = (p.knee_deg + dk).max(0.0);
         }
         // Foot, given the tracked leg.
-        let ankles: Vec<[f64; 2]> = grid(cfg.ankle_range_deg, cfg.ankle_step_deg)
-            .into_iter()
-            .map(|a| [a, 0.0])
-            .collect();
+        let ankles = StateGrid {
+            a: grid(cfg.ankle_range_deg, cfg.ankle_step_deg),
+            b: vec![0.0],
+        };
         let data: Vec<Vec<f64>> = out
             .par_iter()
             .zip(input.evidence.par_iter())
@@ -242,8 +287,9 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                 let norm = f64::from(ev.max.max(1e-6));
                 let w = if far { 0.5 } else { 1.0 };
                 ankles
+                    .a
                     .iter()
-                    .map(|[da, _]| {
+                    .map(|da| {
                         let j = leg_joints(
                             hip,
                             p.hip_deg,
@@ -270,7 +316,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
             .collect();
         let path = viterbi(&data, &ankles, [1.0, 0.0], cfg.smoothness, &breaks);
         for (k, f) in out.iter_mut().enumerate() {
-            let da = ankles[path[k]][0];
+            let da = ankles.state(path[k])[0];
             let p = pose_mut(f, leg);
             p.ankle_deg += da;
             let hip = DVec2::from_array(p.joints.hip);
@@ -359,7 +405,10 @@ mod tests {
 
     #[test]
     fn viterbi_follows_the_data_but_not_an_outlier() {
-        let states: Vec<[f64; 2]> = (0..5).map(|i| [f64::from(i), 0.0]).collect();
+        let states = StateGrid {
+            a: (0..5).map(f64::from).collect(),
+            b: vec![0.0],
+        };
         // True path 0,1,2,3,4 with an outlier frame that prefers state 0 weakly.
         let mut data: Vec<Vec<f64>> = (0..5)
             .map(|k| (0..5).map(|s| if s == k { 1.0 } else { 0.0 }).collect())

@@ -146,6 +146,45 @@ fn decode(path: &Path) -> Result<DynamicImage, IoError> {
     reader.decode().map_err(|e| bad(e.to_string()))
 }
 
+/// Decodes a JPEG frame straight to its luma (the Y channel, BT.601), skipping the chroma conversion that
+/// a gray-only capture does not need: about twice as fast as decoding to RGB and converting. `Ok(None)`
+/// when the file is not a JPEG (the general decoder then takes it, with its own messages).
+fn decode_jpeg_luma(path: &Path) -> Result<Option<Plane<u8>>, IoError> {
+    use zune_jpeg::zune_core::{
+        bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions,
+    };
+    const JPEG: &[u8] = b"\xFF\xD8\xFF";
+    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+        path: shown(path),
+        source,
+    })?;
+    if !bytes.starts_with(JPEG) {
+        return Ok(None);
+    }
+    let bad = |reason: String| IoError::Decode {
+        path: shown(path),
+        reason,
+    };
+    let options = DecoderOptions::default()
+        .jpeg_set_out_colorspace(ColorSpace::Luma)
+        .set_max_width(MAX_FRAME_SIDE as usize)
+        .set_max_height(MAX_FRAME_SIDE as usize);
+    let mut decoder = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(&bytes), options);
+    decoder.decode_headers().map_err(|e| bad(e.to_string()))?;
+    let (w, h) = decoder
+        .dimensions()
+        .ok_or_else(|| bad("no image size in the JPEG header".into()))?;
+    check_size(path, w as u32, h as u32)?;
+    let pixels = decoder.decode().map_err(|e| bad(e.to_string()))?;
+    if pixels.len() != w * h {
+        return Err(bad(format!(
+            "decoded {} bytes for a {w}x{h} gray frame",
+            pixels.len()
+        )));
+    }
+    Ok(Some(Plane::from_vec(w, h, pixels)))
+}
+
 /// Whether the file starts like a PNG or a JPEG (the extension alone proves nothing).
 fn has_image_magic(path: &Path) -> bool {
     const PNG: &[u8] = b"\x89PNG\r\n\x1a\n";
@@ -228,6 +267,26 @@ impl ImageDirStream {
 
     fn decode_frame(&self, index: usize) -> Result<Frame, IoError> {
         let path = &self.paths[index];
+        if !self.keep_colour {
+            if let Some(gray) = decode_jpeg_luma(path)? {
+                let (w, h) = (gray.width() as u32, gray.height() as u32);
+                if (w, h) != (self.width, self.height) {
+                    return Err(IoError::SizeMismatch {
+                        path: shown(path),
+                        found_w: w,
+                        found_h: h,
+                        first: shown(&self.paths[0]),
+                        width: self.width,
+                        height: self.height,
+                    });
+                }
+                return Ok(Frame {
+                    index,
+                    gray,
+                    colour: None,
+                });
+            }
+        }
         let img = decode(path)?;
         if img.width() != self.width || img.height() != self.height {
             return Err(IoError::SizeMismatch {

@@ -37,6 +37,15 @@ impl LegWidths {
         }
     }
 
+    /// Width at fraction `u` along the thigh (`upper`) or the shank.
+    pub fn along(&self, upper: bool, u: f64) -> f64 {
+        if upper {
+            self.hip + (self.knee_upper - self.hip) * u
+        } else {
+            self.knee_lower + (self.ankle - self.knee_lower) * u
+        }
+    }
+
     /// Width at fraction `s` of the leg length from hip (0) to ankle (1), the thigh being the first half.
     pub fn at(&self, s: f64) -> f64 {
         let s = s.clamp(0.0, 1.0);
@@ -149,28 +158,36 @@ pub fn leg_outline(
     let mut front = Vec::with_capacity(n);
     let mut back = Vec::with_capacity(n);
     for k in 0..n {
-        let s = k as f64 / (n - 1) as f64;
-        let (a, b, u, upper) = if s < 0.5 {
-            (hip, knee, s / 0.5, true)
-        } else {
-            (knee, ankle, (s - 0.5) / 0.5, false)
-        };
-        let axis = (b - a).normalize_or(DVec2::Y);
-        // Perpendicular pointing forward: the axis turned towards the walking direction.
-        let mut normal = DVec2::new(axis.y, -axis.x);
-        if normal.x * f64::from(direction.signum()) < 0.0 {
-            normal = -normal;
-        }
-        let w = if upper {
-            widths.hip + (widths.knee_upper - widths.hip) * u
-        } else {
-            widths.knee_lower + (widths.ankle - widths.knee_lower) * u
-        };
-        let c = a + (b - a) * u;
-        front.push(c + normal * (0.5 * w));
-        back.push(c - normal * (0.5 * w));
+        let (upper, u) = outline_level(k, n);
+        let (a, b) = if upper { (hip, knee) } else { (knee, ankle) };
+        let (f, bk) = outline_point(a, b, u, widths.along(upper, u), direction);
+        front.push(f);
+        back.push(bk);
     }
     (front, back)
+}
+
+/// Where outline point `k` of `n` (at least 4) sits: on the thigh (`true`) or the shank, and the fraction
+/// `u` along that segment.
+pub fn outline_level(k: usize, n: usize) -> (bool, f64) {
+    let s = k as f64 / (n - 1) as f64;
+    if s < 0.5 {
+        (true, s / 0.5)
+    } else {
+        (false, (s - 0.5) / 0.5)
+    }
+}
+
+/// Front and back outline points at fraction `u` along the segment `a -> b`, `w` wide.
+pub fn outline_point(a: DVec2, b: DVec2, u: f64, w: f64, direction: i8) -> (DVec2, DVec2) {
+    let axis = (b - a).normalize_or(DVec2::Y);
+    // Perpendicular pointing forward: the axis turned towards the walking direction.
+    let mut normal = DVec2::new(axis.y, -axis.x);
+    if normal.x * f64::from(direction.signum()) < 0.0 {
+        normal = -normal;
+    }
+    let c = a + (b - a) * u;
+    (c + normal * (0.5 * w), c - normal * (0.5 * w))
 }
 
 #[cfg(test)]

@@ -68,43 +68,67 @@ impl FrameEvidence {
 }
 
 /// Horizontal then vertical box blur of radius `r`, twice (close to a Gaussian of sigma about
-/// `r * 0.8`), over a row-major plane, using running sums so the cost does not grow with `r`.
+/// `r * 0.8`), over a row-major plane, using running sums so the cost does not grow with `r`. Borders
+/// replicate the edge pixel.
+///
+/// The vertical pass keeps one running sum per column and walks down the rows, so its inner loop runs
+/// along a row slice (contiguous, vectorised) instead of transposing the plane.
 pub fn box_blur(src: &Plane<f32>, r: usize) -> Plane<f32> {
-    if r == 0 {
+    if r == 0 || src.width() == 0 || src.height() == 0 {
         return src.clone();
     }
-    // Borders replicate the edge pixel.
-    let pass_rows = |p: &Plane<f32>| -> Plane<f32> {
-        let w = p.width();
-        let mut out = Plane::new(w, p.height());
-        for (dst, row) in out.rows_mut().zip(p.rows()) {
-            let norm = 1.0 / (2 * r + 1) as f32;
-            let mut acc: f32 = row.iter().take(r + 1).sum::<f32>() + row[0] * r as f32;
-            for (x, d) in dst.iter_mut().enumerate() {
-                *d = acc * norm;
-                let add = row[(x + r + 1).min(w - 1)];
-                let sub = row[x.saturating_sub(r)];
-                acc += add - sub;
-            }
-        }
-        out
-    };
-    let transpose = |p: &Plane<f32>| -> Plane<f32> {
-        let (pw, ph) = (p.width(), p.height());
-        let mut out = Plane::new(ph, pw);
-        for (y, row) in p.rows().enumerate() {
-            for (x, &v) in row.iter().enumerate() {
-                out.row_mut(x)[y] = v;
-            }
-        }
-        out
-    };
-    let mut p = src.clone();
+    let mut a = src.clone();
+    let mut b = Plane::new(src.width(), src.height());
+    let mut acc = vec![0.0f32; src.width()];
     for _ in 0..2 {
-        p = pass_rows(&p);
-        p = transpose(&pass_rows(&transpose(&p)));
+        blur_rows(&a, r, &mut b);
+        blur_columns(&b, r, &mut acc, &mut a);
     }
-    p
+    a
+}
+
+/// Box filter of radius `r` along each row of `src` into `dst`.
+fn blur_rows(src: &Plane<f32>, r: usize, dst: &mut Plane<f32>) {
+    let w = src.width();
+    let norm = 1.0 / (2 * r + 1) as f32;
+    for (out, row) in dst.rows_mut().zip(src.rows()) {
+        let mut sum: f32 = 0.0;
+        for i in 0..=r {
+            sum += row[i.min(w - 1)];
+        }
+        sum += row[0] * r as f32;
+        for (x, d) in out.iter_mut().enumerate() {
+            *d = sum * norm;
+            sum += row[(x + r + 1).min(w - 1)] - row[x.saturating_sub(r)];
+        }
+    }
+}
+
+/// Box filter of radius `r` down each column of `src` into `dst`; `acc` is scratch of the row width.
+fn blur_columns(src: &Plane<f32>, r: usize, acc: &mut [f32], dst: &mut Plane<f32>) {
+    let h = src.height();
+    let norm = 1.0 / (2 * r + 1) as f32;
+    acc.fill(0.0);
+    for i in 0..=r {
+        for (s, &v) in acc.iter_mut().zip(src.row(i.min(h - 1))) {
+            *s += v;
+        }
+    }
+    for (s, &v) in acc.iter_mut().zip(src.row(0)) {
+        *s += v * r as f32;
+    }
+    for y in 0..h {
+        for (d, &s) in dst.row_mut(y).iter_mut().zip(acc.iter()) {
+            *d = s * norm;
+        }
+        let (add, sub) = (
+            src.row((y + r + 1).min(h - 1)),
+            src.row(y.saturating_sub(r)),
+        );
+        for ((s, &a), &b) in acc.iter_mut().zip(add).zip(sub) {
+            *s += a - b;
+        }
+    }
 }
 
 /// Crops and smooths each frame's edge strength (`u8`, as the pre-processing stores it).
@@ -150,6 +174,46 @@ mod tests {
         assert!(
             b.row(10)[20] > b.row(10)[23] && b.row(10)[23] > 0.01 && b.row(10)[30].abs() < 1e-6
         );
+    }
+
+    /// The running-sum passes against a direct sum over the window, borders replicated.
+    #[test]
+    fn blur_matches_a_direct_window_sum() {
+        let (w, h) = (23, 17);
+        let mut p = Plane::new(w, h);
+        let mut s = 12345u32;
+        for v in p.as_mut_slice() {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            *v = (s >> 16) as f32 / 65536.0;
+        }
+        for r in [1usize, 3, 12, 30] {
+            let direct = |src: &Plane<f32>, horizontal: bool| {
+                let mut out = Plane::new(w, h);
+                for y in 0..h {
+                    for x in 0..w {
+                        let mut sum = 0.0f32;
+                        for d in -(r as i64)..=r as i64 {
+                            let (xx, yy) = if horizontal {
+                                ((x as i64 + d).clamp(0, w as i64 - 1) as usize, y)
+                            } else {
+                                (x, (y as i64 + d).clamp(0, h as i64 - 1) as usize)
+                            };
+                            sum += src.row(yy)[xx];
+                        }
+                        out.row_mut(y)[x] = sum / (2 * r + 1) as f32;
+                    }
+                }
+                out
+            };
+            let mut want = p.clone();
+            for _ in 0..2 {
+                want = direct(&direct(&want, true), false);
+            }
+            let got = box_blur(&p, r);
+            for (a, b) in got.as_slice().iter().zip(want.as_slice()) {
+                assert!((a - b).abs() < 1e-4, "r {r}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]

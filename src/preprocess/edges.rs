@@ -15,19 +15,20 @@ fn sobel_row(r0: &[u8], r1: &[u8], r2: &[u8], mask: &[u8], out: &mut [u8]) {
     if w < 3 {
         return;
     }
-    for x in 1..w - 1 {
-        let a = |r: &[u8], i: usize| i32::from(r[i]);
-        let gx = (a(r0, x + 1) - a(r0, x - 1))
-            + 2 * (a(r1, x + 1) - a(r1, x - 1))
-            + (a(r2, x + 1) - a(r2, x - 1));
-        let gy = (a(r2, x - 1) + 2 * a(r2, x) + a(r2, x + 1))
-            - (a(r0, x - 1) + 2 * a(r0, x) + a(r0, x + 1));
+    // Equal-length windows at offsets -1, 0, +1 of each row: the loop has no bounds checks and vectorises.
+    let n = w - 2;
+    let (l0, c0, g0) = (&r0[..n], &r0[1..=n], &r0[2..n + 2]);
+    let (l1, g1) = (&r1[..n], &r1[2..n + 2]);
+    let (l2, c2, g2) = (&r2[..n], &r2[1..=n], &r2[2..n + 2]);
+    let (m, o) = (&mask[1..=n], &mut out[1..=n]);
+    for i in 0..n {
+        let v = |r: &[u8]| i32::from(r[i]);
+        let gx = (v(g0) - v(l0)) + 2 * (v(g1) - v(l1)) + (v(g2) - v(l2));
+        let gy = (v(l2) + 2 * v(c2) + v(g2)) - (v(l0) + 2 * v(c0) + v(g0));
         let mag = ((gx * gx + gy * gy) as f32).sqrt() * 0.25;
-        out[x] = if mask[x] != 0 {
-            mag.round().min(255.0) as u8
-        } else {
-            0
-        };
+        // Round half up (`mag >= 0`); `as` saturates at 255. Same as `round()`, without the libm call.
+        let e = (mag + 0.5) as u8;
+        o[i] = if m[i] != 0 { e } else { 0 };
     }
 }
 
