@@ -192,7 +192,6 @@ fn principal_direction(pts: &[DVec2]) -> Option<DVec2> {
 pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame> {
     let n = cfg.points_per_side;
     let dir = input.direction;
-    let legs = [Leg::Left, Leg::Right];
     // Contours per frame: [left front, left back, right front, right back], plus the body.
     let mut contours: Vec<[Vec<DVec2>; 4]> = input
         .frames
@@ -217,65 +216,24 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         .collect();
     let total_points = input.frames.len() * (4 * n + cfg.body_points);
     let mut iterations = 0;
-    let consecutive =
-        |k: usize, j: usize| input.frames[k].index.abs_diff(input.frames[j].index) == 1;
     for _ in 0..cfg.max_iterations {
         iterations += 1;
         let mut moved = 0;
-        // One iteration for every frame, in order (the temporal term uses frame k-1 as already updated).
-        for k in 0..input.frames.len() {
-            let ev = &input.evidence[k];
-            let f = &input.frames[k];
-            for (li, leg) in legs.iter().enumerate() {
-                let far = *leg != input.near;
-                let phase = leg_of(f, *leg).phase;
-                for side in 0..2 {
-                    let ci = 2 * li + side;
-                    let partner = contours[k][2 * li + (1 - side)].clone();
-                    let prev =
-                        (k > 0 && consecutive(k, k - 1)).then(|| contours[k - 1][ci].clone());
-                    let next = (k + 1 < input.frames.len() && consecutive(k, k + 1))
-                        .then(|| contours[k + 1][ci].clone());
-                    let o = offset(ev);
-                    let mut pts: Vec<DVec2> = contours[k][ci].iter().map(|p| *p - o).collect();
-                    moved += iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
-                        let s = i as f64 / (n - 1) as f64;
-                        PointContext {
-                            image: &ev.plane,
-                            image_max: ev.max,
-                            temporal: [
-                                prev.as_ref().map(|p| p[i] - offset(ev)),
-                                next.as_ref().map(|p| p[i] - offset(ev)),
-                            ],
-                            occlusion: if far {
-                                input.occlusion.far_visibility(phase, s, side == 0)
-                            } else {
-                                1.0
-                            },
-                            side: Some((partner[i] - offset(ev), input.widths.at(s))),
-                        }
-                    });
-                    contours[k][ci] = pts.iter().map(|p| *p + o).collect();
-                }
+        // One iteration for every frame: the even frames, then the odd ones. A frame's temporal term looks
+        // only at its neighbours k-1 and k+1, which have the other parity, so the frames of one parity are
+        // independent and run in parallel; the odd frames see the even ones already updated, as in the
+        // paper's in-order sweep (a red-black ordering of the same Gauss-Seidel iteration).
+        for parity in 0..2 {
+            let updated: Vec<(usize, FrameContours)> = (parity..input.frames.len())
+                .into_par_iter()
+                .step_by(2)
+                .map(|k| (k, adapt_frame(input, cfg, &contours, &bodies, k)))
+                .collect();
+            for (k, f) in updated {
+                contours[k] = f.legs;
+                bodies[k] = f.body;
+                moved += f.moved;
             }
-            let prev = (k > 0 && consecutive(k, k - 1)).then(|| bodies[k - 1].clone());
-            let next = (k + 1 < input.frames.len() && consecutive(k, k + 1))
-                .then(|| bodies[k + 1].clone());
-            let o = offset(ev);
-            let mut pts: Vec<DVec2> = bodies[k].iter().map(|p| *p - o).collect();
-            moved += iterate(&mut pts, Topology::Closed, &cfg.body_weights, |i, _| {
-                PointContext {
-                    image: &ev.plane,
-                    image_max: ev.max,
-                    temporal: [
-                        prev.as_ref().map(|p| p[i] - offset(ev)),
-                        next.as_ref().map(|p| p[i] - offset(ev)),
-                    ],
-                    occlusion: 1.0,
-                    side: None,
-                }
-            });
-            bodies[k] = pts.iter().map(|p| *p + o).collect();
         }
         if (moved as f64) < cfg.converged_fraction * total_points as f64 {
             break;
@@ -315,6 +273,80 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             }
         })
         .collect()
+}
+
+/// One frame's contours after a snake iteration.
+struct FrameContours {
+    /// Left front, left back, right front, right back.
+    legs: [Vec<DVec2>; 4],
+    /// Upper-body outline.
+    body: Vec<DVec2>,
+    /// Points that moved.
+    moved: usize,
+}
+
+/// One snake iteration on frame `k`'s leg contours and body outline, with the neighbouring frames'
+/// contours as the temporal term.
+fn adapt_frame(
+    input: &ContourInput<'_>,
+    cfg: &ContourConfig,
+    contours: &[[Vec<DVec2>; 4]],
+    bodies: &[Vec<DVec2>],
+    k: usize,
+) -> FrameContours {
+    let n = cfg.points_per_side;
+    let consecutive =
+        |k: usize, j: usize| input.frames[k].index.abs_diff(input.frames[j].index) == 1;
+    let has_prev = k > 0 && consecutive(k, k - 1);
+    let has_next = k + 1 < input.frames.len() && consecutive(k, k + 1);
+    let ev = &input.evidence[k];
+    let f = &input.frames[k];
+    let o = offset(ev);
+    let mut moved = 0;
+    let mut legs_k = contours[k].clone();
+    for (li, leg) in [Leg::Left, Leg::Right].iter().enumerate() {
+        let far = *leg != input.near;
+        let phase = leg_of(f, *leg).phase;
+        for side in 0..2 {
+            let ci = 2 * li + side;
+            let partner = &legs_k[2 * li + (1 - side)];
+            let prev = has_prev.then(|| &contours[k - 1][ci]);
+            let next = has_next.then(|| &contours[k + 1][ci]);
+            let mut pts: Vec<DVec2> = legs_k[ci].iter().map(|p| *p - o).collect();
+            moved += iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
+                let s = i as f64 / (n - 1) as f64;
+                PointContext {
+                    image: &ev.plane,
+                    image_max: ev.max,
+                    temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
+                    occlusion: if far {
+                        input.occlusion.far_visibility(phase, s, side == 0)
+                    } else {
+                        1.0
+                    },
+                    side: Some((partner[i] - o, input.widths.at(s))),
+                }
+            });
+            legs_k[ci] = pts.iter().map(|p| *p + o).collect();
+        }
+    }
+    let prev = has_prev.then(|| &bodies[k - 1]);
+    let next = has_next.then(|| &bodies[k + 1]);
+    let mut pts: Vec<DVec2> = bodies[k].iter().map(|p| *p - o).collect();
+    moved += iterate(&mut pts, Topology::Closed, &cfg.body_weights, |i, _| {
+        PointContext {
+            image: &ev.plane,
+            image_max: ev.max,
+            temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
+            occlusion: 1.0,
+            side: None,
+        }
+    });
+    FrameContours {
+        legs: legs_k,
+        body: pts.iter().map(|p| *p + o).collect(),
+        moved,
+    }
 }
 
 fn offset(ev: &FrameEvidence) -> DVec2 {

@@ -791,19 +791,26 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         t_ref: f64,
         centre_x: f64,
     }
+    // The candidates' refinements are independent: run them side by side.
+    let refined: Vec<(f64, f64, velocity::Refined)> = coarse
+        .par_iter()
+        .map(|c| {
+            let x0 = velocity::locate_1d(&proj, c.velocity);
+            let t_ref = reference_frame(x0, c.velocity, w, n);
+            let r = velocity::refine(
+                &down,
+                factor,
+                stride,
+                t_ref,
+                (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
+                config.refine_grid,
+                config.refine_iterations,
+            );
+            (x0, t_ref, r)
+        })
+        .collect();
     let mut evals: Vec<Eval> = Vec::new();
-    for c in &coarse {
-        let x0 = velocity::locate_1d(&proj, c.velocity);
-        let t_ref = reference_frame(x0, c.velocity, w, n);
-        let r = velocity::refine(
-            &down,
-            factor,
-            stride,
-            t_ref,
-            (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
-            config.refine_grid,
-            config.refine_iterations,
-        );
+    for (c, &(x0, t_ref, ref r)) in coarse.iter().zip(&refined) {
         let u = r.velocity;
         let duplicate = evals.iter().any(|e| {
             e.cand.status == CandidateStatus::Scored

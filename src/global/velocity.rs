@@ -9,6 +9,7 @@
 //!    `factor`-downsampled edge maps is maximised by golden-section search (a fixed number of accumulations).
 //! 3. Per-frame tracking at full resolution (in `mod.rs`) then fixes the velocity to sub-pixel precision.
 
+use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
 
@@ -262,7 +263,10 @@ pub fn refine(
     };
     let grid = grid.max(3);
     let step = (hi - lo) / (grid - 1) as f64;
-    let values: Vec<f64> = (0..grid).map(|i| score(lo + step * i as f64)).collect();
+    let values: Vec<f64> = (0..grid)
+        .into_par_iter()
+        .map(|i| score(lo + step * i as f64))
+        .collect();
     let best = (0..grid)
         .max_by(|&a, &b| values[a].total_cmp(&values[b]))
         .unwrap_or(0);

@@ -87,11 +87,40 @@ pub fn box_blur(src: &Plane<f32>, r: usize) -> Plane<f32> {
     a
 }
 
+/// Rows filtered together by [`blur_rows`]: each row's running sum is a chain of dependent additions, so
+/// several rows side by side keep the adder busy.
+const ROWS_AT_ONCE: usize = 8;
+
 /// Box filter of radius `r` along each row of `src` into `dst`.
 fn blur_rows(src: &Plane<f32>, r: usize, dst: &mut Plane<f32>) {
     let w = src.width();
     let norm = 1.0 / (2 * r + 1) as f32;
-    for (out, row) in dst.rows_mut().zip(src.rows()) {
+    let mut src_rows = src.as_slice().chunks_exact(ROWS_AT_ONCE * w);
+    let mut dst_rows = dst.as_mut_slice().chunks_exact_mut(ROWS_AT_ONCE * w);
+    for (s, d) in (&mut src_rows).zip(&mut dst_rows) {
+        let rows: [&[f32]; ROWS_AT_ONCE] = std::array::from_fn(|l| &s[l * w..(l + 1) * w]);
+        let mut sums = [0.0f32; ROWS_AT_ONCE];
+        for i in 0..=r {
+            for (sum, row) in sums.iter_mut().zip(&rows) {
+                *sum += row[i.min(w - 1)];
+            }
+        }
+        for (sum, row) in sums.iter_mut().zip(&rows) {
+            *sum += row[0] * r as f32;
+        }
+        for x in 0..w {
+            let (add, sub) = ((x + r + 1).min(w - 1), x.saturating_sub(r));
+            for (l, (sum, row)) in sums.iter_mut().zip(&rows).enumerate() {
+                d[l * w + x] = *sum * norm;
+                *sum += row[add] - row[sub];
+            }
+        }
+    }
+    for (row, out) in src_rows
+        .remainder()
+        .chunks_exact(w)
+        .zip(dst_rows.into_remainder().chunks_exact_mut(w))
+    {
         let mut sum: f32 = 0.0;
         for i in 0..=r {
             sum += row[i.min(w - 1)];

@@ -16,7 +16,9 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::body2d::{hip_positions, leg_joints, leg_outline, LegGeometry, LegWidths};
+use super::body2d::{
+    hip_positions, leg_joints, leg_outline, outline_level, outline_point, LegGeometry, LegWidths,
+};
 use super::evidence::FrameEvidence;
 use super::normative::NormativeCurves;
 use super::occlusion::Occlusion;
@@ -256,9 +258,26 @@ impl<'a> Model<'a> {
                 let mut w = 0.0;
                 for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
                     let far = leg != near;
-                    let (front, back) = leg_outline(&pose.joints, &self.widths, n, dir);
-                    for (side, pts) in [(true, &front), (false, &back)] {
-                        for (i, p) in pts.iter().enumerate() {
+                    // The outline of `leg_outline`, point by point (no allocation per pose scored).
+                    let j = &pose.joints;
+                    let (hip, knee, ankle) = (
+                        DVec2::from_array(j.hip),
+                        DVec2::from_array(j.knee),
+                        DVec2::from_array(j.ankle),
+                    );
+                    let nn = n.max(4);
+                    let point = |i: usize, front: bool| {
+                        let (upper, u) = outline_level(i, nn);
+                        let (a, b) = if upper { (hip, knee) } else { (knee, ankle) };
+                        let (f, bk) = outline_point(a, b, u, self.widths.along(upper, u), dir);
+                        if front {
+                            f
+                        } else {
+                            bk
+                        }
+                    };
+                    for side in [true, false] {
+                        for (i, p) in (0..nn).map(|i| (i, point(i, side))) {
                             let vis = if far {
                                 self.occlusion.far_visibility(
                                     pose.phase,
@@ -268,7 +287,7 @@ impl<'a> Model<'a> {
                             } else {
                                 1.0
                             };
-                            s += vis * f64::from(ev.sample(*p));
+                            s += vis * f64::from(ev.sample(p));
                             w += vis;
                         }
                     }

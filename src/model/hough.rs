@@ -156,12 +156,13 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
             let p = DVec2::new(x as f64, y as f64) - centre;
             for (k, (_, nk)) in normals.iter().enumerate() {
                 let r = (p.dot(*nk) - rho0) / cfg.rho_step_px;
-                let i = r.floor();
-                if i < 0.0 || i as usize + 1 >= n_rho {
+                // For r >= 0 truncation is the floor (without a libm call in the inner loop).
+                if r < 0.0 || r as usize + 1 >= n_rho {
                     continue;
                 }
-                let f = r - i;
-                let i = k * n_rho + i as usize;
+                let i = r as usize;
+                let f = r - i as f64;
+                let i = k * n_rho + i;
                 acc[i] += f64::from(e) * (1.0 - f);
                 acc[i + 1] += f64::from(e) * f;
             }

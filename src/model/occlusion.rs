@@ -167,11 +167,12 @@ impl Occlusion {
         } else {
             &self.far_back
         };
+        // u, v >= 0, so truncation is the floor (no libm call: this runs for every outline point scored).
         let u = phase.rem_euclid(1.0) * self.phases as f64;
-        let (r0, fr) = (u.floor() as usize % self.phases, u.fract());
+        let (r0, fr) = (u as usize % self.phases, u - (u as usize) as f64);
         let r1 = (r0 + 1) % self.phases;
         let v = s.clamp(0.0, 1.0) * (self.points - 1) as f64;
-        let (c0, fc) = (v.floor() as usize, v.fract());
+        let (c0, fc) = (v as usize, v - (v as usize) as f64);
         let c1 = (c0 + 1).min(self.points - 1);
         let at = |r: usize, c: usize| table[r * self.points + c];
         let top = at(r0, c0) * (1.0 - fc) + at(r0, c1) * fc;

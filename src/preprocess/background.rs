@@ -77,24 +77,26 @@ impl RowMedian {
     }
 
     fn add(&mut self, row: &[u8]) {
-        for (x, (&v, (m, b))) in row
-            .iter()
-            .zip(self.median.iter().zip(self.below.iter_mut()))
-            .enumerate()
-        {
-            self.hist[x * 256 + v as usize] += 1;
-            *b += u16::from(v < *m);
-        }
+        self.update(row, u16::wrapping_add);
     }
 
     fn remove(&mut self, row: &[u8]) {
-        for (x, (&v, (m, b))) in row
-            .iter()
-            .zip(self.median.iter().zip(self.below.iter_mut()))
-            .enumerate()
-        {
-            self.hist[x * 256 + v as usize] -= 1;
-            *b -= u16::from(v < *m);
+        self.update(row, u16::wrapping_sub);
+    }
+
+    /// Adds (`op` = add) or removes (`op` = sub) one frame's row: its bin, and the below-median count.
+    #[inline(always)]
+    fn update(&mut self, row: &[u8], op: fn(u16, u16) -> u16) {
+        // Fixed-size 256-bin histograms: a `u8` index is in bounds by type, so no bounds checks.
+        let (hist, _) = self.hist.as_chunks_mut::<256>();
+        let pixels = hist
+            .iter_mut()
+            .zip(row)
+            .zip(&self.median)
+            .zip(&mut self.below);
+        for (((h, &v), m), b) in pixels {
+            h[usize::from(v)] = op(h[usize::from(v)], 1);
+            *b = op(*b, u16::from(v < *m));
         }
     }
 

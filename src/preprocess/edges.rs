@@ -90,12 +90,20 @@ pub fn moving_edge_frame(
         return out;
     }
     for y in 1..h - 1 {
+        // Only the span of the row the mask covers (the walker is a small part of the frame); outside it
+        // the output stays 0. One pixel of margin each side gives the kernel its support.
+        let m = mask.row(y);
+        let Some(first) = m.iter().position(|&v| v != 0) else {
+            continue;
+        };
+        let last = m.iter().rposition(|&v| v != 0).unwrap_or(first);
+        let (a, b) = (first.saturating_sub(1), (last + 2).min(w));
         sobel_row(
-            frame.row(y - 1),
-            frame.row(y),
-            frame.row(y + 1),
-            mask.row(y),
-            out.row_mut(y),
+            &frame.row(y - 1)[a..b],
+            &frame.row(y)[a..b],
+            &frame.row(y + 1)[a..b],
+            &m[a..b],
+            &mut out.row_mut(y)[a..b],
         );
     }
     out
@@ -120,6 +128,46 @@ mod tests {
         assert_eq!(e.get(4, 2), Some(100));
         assert_eq!(e.get(1, 2), Some(0));
         assert_eq!(e.get(3, 0), Some(0), "border row");
+    }
+
+    /// The vectorised, mask-span-limited loop against the formula written out pixel by pixel.
+    #[test]
+    fn matches_the_formula_pixel_by_pixel() {
+        let (w, h) = (37, 23);
+        let mut s = 99u32;
+        let mut rnd = || {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            (s >> 16) as u8
+        };
+        let frame = Plane::from_vec(w, h, (0..w * h).map(|_| rnd()).collect());
+        // A background equal to the frame except in two blobs, so the mask covers parts of some rows only.
+        let mut bg = frame.clone();
+        for (x, y) in [(5, 5), (30, 17), (36, 0)] {
+            bg.row_mut(y)[x] = frame.row(y)[x].wrapping_add(128);
+        }
+        let e = moving_edge_frame(&frame, &bg, 20, 2);
+        let mask = foreground_mask(&frame, &bg, 20, 2);
+        let px = |x: usize, y: usize| i32::from(frame.row(y)[x]);
+        for y in 0..h {
+            for x in 0..w {
+                let want = if x == 0 || y == 0 || x == w - 1 || y == h - 1 || mask.row(y)[x] == 0 {
+                    0
+                } else {
+                    let gx = px(x + 1, y - 1) - px(x - 1, y - 1)
+                        + 2 * (px(x + 1, y) - px(x - 1, y))
+                        + px(x + 1, y + 1)
+                        - px(x - 1, y + 1);
+                    let gy = px(x - 1, y + 1) + 2 * px(x, y + 1) + px(x + 1, y + 1)
+                        - px(x - 1, y - 1)
+                        - 2 * px(x, y - 1)
+                        - px(x + 1, y - 1);
+                    ((f64::from(gx * gx + gy * gy).sqrt() / 4.0)
+                        .round()
+                        .min(255.0)) as u8
+                };
+                assert_eq!(e.row(y)[x], want, "({x}, {y})");
+            }
+        }
     }
 
     #[test]
