@@ -154,8 +154,10 @@ pub fn run(
         &gait.track,
     );
     m.widths = gait.leg_widths_px;
-    let evidence = model::track_evidence(&edges, &gait.track, SNAKE_BLUR);
-    let fit_evidence = model::track_evidence(&edges, &gait.track, model::FIT_BLUR);
+    let (evidence, fit_evidence) = rayon::join(
+        || model::track_evidence(&edges, &gait.track, SNAKE_BLUR),
+        || model::track_evidence(&edges, &gait.track, model::FIT_BLUR),
+    );
     fn input<'a>(
         evidence: &'a [crate::model::evidence::FrameEvidence],
         frames: &'a [RigidFrame],
@@ -191,13 +193,14 @@ pub fn run(
     // Which leg is near, by occlusion order on the tracked poses: track both labellings (the model's and
     // the same lines half a cycle on, legs swapped) and keep the one whose far leg is hidden where the legs
     // overlap.
-    let mut tracked = tracking(&gait.frames);
     let mut swapped_params = gait.rigid.params;
     swapped_params.right_heel_strike += 0.5 * swapped_params.period_frames;
     let swapped_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
         .map(|k| m.pose(&swapped_params, k))
         .collect();
-    let tracked_swapped = tracking(&swapped_frames);
+    // The two hypotheses are independent: tracked side by side.
+    let (mut tracked, tracked_swapped) =
+        rayon::join(|| tracking(&gait.frames), || tracking(&swapped_frames));
     let margin = 0.01 * gait.track.height_px;
     let label = |frames: &[RigidFrame]| {
         hidden_evidence(

@@ -36,3 +36,32 @@ fn bench_reports_every_stage_as_json() {
     assert_eq!(inputs[0]["width"], 720);
     assert!(v["peak_memory_mb"].as_f64().unwrap() > 10.0);
 }
+
+/// The memory scan runs each length in a fresh process: the peaks grow with the frames, and by less
+/// than the frames' own size per extra frame would suggest if whole copies were kept per stage.
+#[test]
+fn memory_scan_grows_with_the_frames() {
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+        .args([
+            "bench", "--runs", "1", "--json", "--memory", "--frames", "60",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = v["memory"].as_array().unwrap();
+    let peak = |i: usize| m[i]["peak_memory_mb"].as_f64().unwrap();
+    assert_eq!(m.len(), 3, "{v}");
+    assert!(
+        peak(0) > 20.0 && peak(0) < peak(1) && peak(1) < peak(2),
+        "{v}"
+    );
+    // 720x576: a gray frame and its edges are 0.8 MB; the stages keep a few more per-frame planes.
+    let per_frame = (peak(2) - peak(0)) / 200.0;
+    assert!(per_frame < 2.5, "{per_frame} MB per frame: {v}");
+}

@@ -9,6 +9,9 @@
 //! Contours are initialised from the rigid model (Fig. 5b) and adapted by the greedy snake of
 //! [`greedy`] with the temporal term across frames, in the paper's order: one iteration for every frame,
 //! then the next iteration, until fewer than a fraction of the points move or an iteration cap is reached.
+//! Within an iteration the frames are swept even ones first, then odd ones (a red-black ordering of the
+//! paper's in-order sweep: a frame's temporal term reads only its two neighbours, so the frames of one
+//! parity are independent and run in parallel, and the result does not depend on the thread count).
 //! The leg angles are then measured from each leg's contour midline (a line fitted to the thigh part and one
 //! to the shank part), and the foot's angle by a local search of the sole and instep lines against the
 //! edges, since the contours end at the ankle (the paper does not model the foot).

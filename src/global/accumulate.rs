@@ -30,16 +30,17 @@ pub fn downsample(src: &Plane<u8>, factor: usize) -> Plane<f32> {
     let (w, h) = (src.width() / f, src.height() / f);
     let mut out = Plane::<f32>::new(w, h);
     let scale = 1.0 / (f * f) as f32;
-    let mut sums = vec![0u32; w];
+    // The block's rows are added into one integer row first (a vectorised loop), then cut into blocks.
+    let mut rows = vec![0u32; w * f];
     for (y, dst) in out.rows_mut().enumerate() {
-        sums.fill(0);
+        rows.fill(0);
         for row in (y * f..y * f + f).map(|yy| src.row(yy)) {
-            for (s, block) in sums.iter_mut().zip(row.chunks_exact(f)) {
-                *s += block.iter().map(|&v| u32::from(v)).sum::<u32>();
+            for (s, &v) in rows.iter_mut().zip(row) {
+                *s += u32::from(v);
             }
         }
-        for (d, &s) in dst.iter_mut().zip(&sums) {
-            *d = s as f32 * scale;
+        for (d, block) in dst.iter_mut().zip(rows.chunks_exact(f)) {
+            *d = block.iter().sum::<u32>() as f32 * scale;
         }
     }
     out

@@ -751,7 +751,12 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     }
     let max_frame_energy = frames
         .par_iter()
-        .map(|f| f.as_slice().iter().map(|&v| u64::from(v)).sum::<u64>())
+        .map(|f| {
+            // Rows summed in u32 (at most 8192 * 255, no overflow), which vectorises; frames in u64.
+            f.rows()
+                .map(|r| u64::from(r.iter().map(|&v| u32::from(v)).sum::<u32>()))
+                .sum::<u64>()
+        })
         .max()
         .unwrap_or(0);
     let min_energy = 2 * h as u64;

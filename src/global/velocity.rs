@@ -31,7 +31,6 @@ pub struct Projections {
 impl Projections {
     /// Projects every frame.
     pub fn new(frames: &[Plane<u8>], bands: usize, factor: usize) -> Self {
-        use rayon::prelude::*;
         let (w, h) = (frames[0].width(), frames[0].height());
         let cols = (w / factor).max(1);
         let bands = bands.clamp(1, h);
@@ -39,11 +38,19 @@ impl Projections {
             .par_iter()
             .map(|f| {
                 let mut out = vec![0f32; bands * cols];
-                for (y, row) in f.rows().enumerate() {
-                    let b = y * bands / h;
-                    let dst = &mut out[b * cols..(b + 1) * cols];
-                    for (d, block) in dst.iter_mut().zip(row.chunks_exact(factor)) {
-                        *d += block.iter().map(|&v| f32::from(v)).sum::<f32>();
+                // Each band's rows are added into one integer row first (vectorised), then cut into
+                // blocks. Sums of at most 8192 * 255 * factor fit a u32 and are exact in f32 below 2^24.
+                let mut acc = vec![0u32; w];
+                for (b, dst) in out.chunks_exact_mut(cols).enumerate() {
+                    let (y0, y1) = ((b * h).div_ceil(bands), ((b + 1) * h).div_ceil(bands));
+                    acc.fill(0);
+                    for row in (y0..y1.min(h)).map(|y| f.row(y)) {
+                        for (a, &v) in acc.iter_mut().zip(row) {
+                            *a += u32::from(v);
+                        }
+                    }
+                    for (d, block) in dst.iter_mut().zip(acc.chunks_exact(factor)) {
+                        *d = block.iter().sum::<u32>() as f32;
                     }
                 }
                 out
@@ -87,7 +94,7 @@ pub fn lag_spectrum(p: &Projections, lag: usize) -> Vec<f64> {
     let inv = planner.plan_fft_inverse(len);
     let spectra: Vec<Vec<Complex32>> = p
         .data
-        .iter()
+        .par_iter()
         .map(|frame| {
             let mut all = Vec::with_capacity(p.bands * len);
             for band in frame.chunks_exact(p.cols) {

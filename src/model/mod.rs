@@ -276,9 +276,12 @@ pub fn estimate(
     let occlusion = Occlusion::build(&curves, &cfg.proportions, &cfg.occlusion);
     let evidence = track_evidence(edges, &track, FIT_BLUR);
     let mut model = Model::new(&curves, &cfg.proportions, &occlusion, &track);
-    let first = fit::fit(&model, &evidence, &cfg.fit);
-    // Leg widths from the unsmoothed edges, then a refinement with the measured widths.
-    let raw = track_evidence(edges, &track, 0.0);
+    // Leg widths from the unsmoothed edges (cropped while the first fit runs), then a refinement with the
+    // measured widths.
+    let (first, raw) = rayon::join(
+        || fit::fit(&model, &evidence, &cfg.fit),
+        || track_evidence(edges, &track, 0.0),
+    );
     let (widths, hough_frames) = hough_widths(&model, &first.params, &raw, &cfg.hough);
     drop(raw);
     model.widths = widths;

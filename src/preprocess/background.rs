@@ -22,6 +22,8 @@ pub struct KeyGrid {
     pub step: usize,
     /// Inclusive frame window `[lo, hi]` of each key.
     pub windows: Vec<(usize, usize)>,
+    /// The median takes the frames `t` of a window with `t % sample == 0` (1: every frame).
+    pub sample: usize,
 }
 
 impl KeyGrid {
@@ -31,7 +33,19 @@ impl KeyGrid {
     /// # Panics
     /// If `frames == 0` or `step == 0`.
     pub fn new(frames: usize, step: usize, half: usize) -> Self {
-        assert!(frames > 0 && step > 0, "key grid needs frames and a step");
+        Self::sampled(frames, step, half, 1)
+    }
+
+    /// As [`KeyGrid::new`], the median taking every `sample`-th frame (by frame number) of each window;
+    /// `sample` is capped at the window length so every window holds at least one frame.
+    ///
+    /// # Panics
+    /// If `frames == 0`, `step == 0` or `sample == 0`.
+    pub fn sampled(frames: usize, step: usize, half: usize, sample: usize) -> Self {
+        assert!(
+            frames > 0 && step > 0 && sample > 0,
+            "key grid needs frames, a step and a sample"
+        );
         let keys = frames.div_ceil(step);
         let len = (2 * half + 1).min(frames);
         let windows = (0..keys)
@@ -45,7 +59,13 @@ impl KeyGrid {
             frames,
             step,
             windows,
+            sample: sample.min(len),
         }
+    }
+
+    /// Whether frame `t` enters the medians.
+    fn used(&self, t: usize) -> bool {
+        t % self.sample == 0
     }
 
     /// Key used by frame `t`.
@@ -137,7 +157,12 @@ pub fn key_backgrounds(frames: &[Plane<u8>], grid: &KeyGrid) -> Vec<Plane<u8>> {
     );
     let keys = grid.windows.len();
     let (lo0, hi0) = grid.windows[0];
-    let rank = ((hi0 - lo0) / 2) as u16;
+    // Lower-median rank of each key's sampled frames.
+    let ranks: Vec<u16> = grid
+        .windows
+        .iter()
+        .map(|&(lo, hi)| (((lo..=hi).filter(|&t| grid.used(t)).count() - 1) / 2) as u16)
+        .collect();
     // One buffer per row: the row of every key background, key-major.
     let rows: Vec<Vec<u8>> = (0..height)
         .into_par_iter()
@@ -146,20 +171,24 @@ pub fn key_backgrounds(frames: &[Plane<u8>], grid: &KeyGrid) -> Vec<Plane<u8>> {
             |state, y| {
                 state.reset();
                 let mut out = vec![0u8; keys * width];
-                for frame in &frames[lo0..=hi0] {
-                    state.add(frame.row(y));
+                for t in (lo0..=hi0).filter(|&t| grid.used(t)) {
+                    state.add(frames[t].row(y));
                 }
                 let (mut lo, mut hi) = (lo0, hi0);
                 for (k, &(wlo, whi)) in grid.windows.iter().enumerate() {
                     while hi < whi {
                         hi += 1;
-                        state.add(frames[hi].row(y));
+                        if grid.used(hi) {
+                            state.add(frames[hi].row(y));
+                        }
                     }
                     while lo < wlo {
-                        state.remove(frames[lo].row(y));
+                        if grid.used(lo) {
+                            state.remove(frames[lo].row(y));
+                        }
                         lo += 1;
                     }
-                    state.settle(rank, &mut out[k * width..(k + 1) * width]);
+                    state.settle(ranks[k], &mut out[k * width..(k + 1) * width]);
                 }
                 out
             },
@@ -209,8 +238,12 @@ mod tests {
 
         use super::super::*;
 
-        fn naive(frames: &[Plane<u8>], lo: usize, hi: usize, x: usize, y: usize) -> u8 {
-            let mut v: Vec<u8> = (lo..=hi).map(|t| frames[t].get(x, y).unwrap()).collect();
+        fn naive(frames: &[Plane<u8>], grid: &KeyGrid, k: usize, x: usize, y: usize) -> u8 {
+            let (lo, hi) = grid.windows[k];
+            let mut v: Vec<u8> = (lo..=hi)
+                .filter(|t| t % grid.sample == 0)
+                .map(|t| frames[t].get(x, y).unwrap())
+                .collect();
             v.sort_unstable();
             v[(v.len() - 1) / 2]
         }
@@ -220,6 +253,7 @@ mod tests {
             fn matches_a_sort_per_pixel(
                 n in 1usize..24, step in 1usize..6, half in 0usize..8,
                 w in 1usize..7, h in 1usize..4, seed in any::<u64>(), levels in 2u32..256,
+                sample in 1usize..4,
             ) {
                 let mut s = seed | 1;
                 let frames: Vec<Plane<u8>> = (0..n).map(|_| {
@@ -229,12 +263,12 @@ mod tests {
                     }).collect();
                     Plane::from_vec(w, h, data)
                 }).collect();
-                let grid = KeyGrid::new(n, step, half);
+                let grid = KeyGrid::sampled(n, step, half, sample);
                 let bg = key_backgrounds(&frames, &grid);
-                for (k, &(lo, hi)) in grid.windows.iter().enumerate() {
+                for k in 0..grid.windows.len() {
                     for y in 0..h {
                         for x in 0..w {
-                            prop_assert_eq!(bg[k].get(x, y).unwrap(), naive(&frames, lo, hi, x, y));
+                            prop_assert_eq!(bg[k].get(x, y).unwrap(), naive(&frames, &grid, k, x, y));
                         }
                     }
                 }

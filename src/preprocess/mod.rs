@@ -51,6 +51,10 @@ pub struct PreprocessConfig {
     /// (1 px) plus 1 px, so the edges on both sides of the walker's outline are kept. A property of the edge
     /// operator, not of the walker's size, so it is in pixels.
     pub dilate_px: usize,
+    /// The median takes every `background_sample`-th frame of its window (default 2: at 25 fps a ±1 s
+    /// window still holds 26 frames, and the histogram work halves; the synthetic and real-footage accuracy
+    /// tests measured no loss). 1 takes every frame.
+    pub background_sample: usize,
 }
 
 impl Default for PreprocessConfig {
@@ -60,6 +64,7 @@ impl Default for PreprocessConfig {
             background_step_s: 0.2,
             foreground_threshold: 20,
             dilate_px: 2,
+            background_sample: 2,
         }
     }
 }
@@ -206,7 +211,7 @@ pub fn moving_edges(
         });
     }
     let step = ((config.background_step_s * fps).round() as usize).clamp(1, n);
-    let grid = KeyGrid::new(n, step, half);
+    let grid = KeyGrid::sampled(n, step, half, config.background_sample.max(1));
     let backgrounds = key_backgrounds(frames, &grid);
     let strength: Vec<Plane<u8>> = frames
         .par_iter()

@@ -28,6 +28,14 @@ pub struct Args {
     /// Print JSON instead of a table
     #[arg(long)]
     pub json: bool,
+    /// Also measure peak memory of decoding + extraction on 100-, 200- and 300-frame 720x576 sequences
+    /// (does memory grow linearly with the frames?)
+    #[arg(long)]
+    pub memory: bool,
+    /// Internal: decode and capture this frame folder and print the process's peak memory in MB (the
+    /// memory scan runs each size in a fresh process, so earlier allocations do not count)
+    #[arg(long, hide = true)]
+    pub peak_of: Option<PathBuf>,
 }
 
 /// One input's timings.
@@ -41,6 +49,13 @@ struct Row {
     stages_fps: Vec<(String, f64)>,
     extraction_fps: f64,
     end_to_end_fps: f64,
+}
+
+/// Peak memory of one sequence length.
+#[derive(Debug, Serialize)]
+struct MemoryRow {
+    frames: usize,
+    peak_memory_mb: Option<f64>,
 }
 
 /// Peak resident memory of this process so far, MB (Linux `VmHWM`), if known.
@@ -103,6 +118,16 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
 /// If the synthetic sequence cannot be written or an input cannot be captured.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(dir) = &args.peak_of {
+        let seq = io::open(dir, &InputConfig::default())?;
+        pipeline::run(&seq, &PipelineConfig::default(), &mut |_| {})
+            .with_context(|| format!("cannot capture {}", dir.display()))?;
+        println!(
+            "{}",
+            peak_memory_mb().context("peak memory is not known here")?
+        );
+        return Ok(());
+    }
     let tmp = tempfile_dir()?;
     let cfg = SynthConfig {
         frames: args.frames,
@@ -121,13 +146,42 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(s) = &sample {
         rows.push(time_input(&s.display().to_string(), s, args.runs)?);
     }
+    let mut memory = Vec::new();
+    if args.memory {
+        for frames in [100, 200, 300] {
+            let cfg = SynthConfig {
+                frames,
+                ..cfg.clone()
+            };
+            let dir = tmp.join(format!("synth-{frames}"));
+            // Render and write, then free the renderer's frames before measuring.
+            synth::write(&synth::render(&cfg)?, &cfg, &dir, Overwrite::Force, &|| {})?;
+            let out = std::process::Command::new(std::env::current_exe()?)
+                .arg("bench")
+                .arg("--peak-of")
+                .arg(&dir)
+                .output()
+                .context("cannot run the memory measurement")?;
+            if !out.status.success() {
+                anyhow::bail!(
+                    "memory measurement of {frames} frames failed: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            memory.push(MemoryRow {
+                frames,
+                peak_memory_mb: String::from_utf8_lossy(&out.stdout).trim().parse().ok(),
+            });
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
     let _ = std::fs::remove_dir_all(&tmp);
     let peak = peak_memory_mb();
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(
-                &serde_json::json!({"inputs": rows, "peak_memory_mb": peak})
+                &serde_json::json!({"inputs": rows, "peak_memory_mb": peak, "memory": memory})
             )?
         );
         return Ok(());
@@ -150,8 +204,20 @@ pub fn run(args: &Args) -> Result<()> {
             "end to end (+ decode)", r.end_to_end_fps
         );
     }
+    if !memory.is_empty() {
+        println!("peak memory of decoding + extraction, 720x576 JPEG:");
+        for m in &memory {
+            if let Some(p) = m.peak_memory_mb {
+                println!(
+                    "  {:>4} frames {p:>8.0} MB ({:.2} MB/frame)",
+                    m.frames,
+                    p / m.frames as f64
+                );
+            }
+        }
+    }
     if let Some(p) = peak {
-        println!("peak memory {p:.0} MB");
+        println!("peak memory of the whole bench process (renderer included) {p:.0} MB");
     }
     Ok(())
 }
