@@ -3,10 +3,12 @@
 
 use std::process::Command;
 
-#[test]
-fn bench_reports_every_stage_as_json() {
+/// Runs `gaitcap bench ARGS --json` and parses its output.
+fn bench_json(args: &[&str]) -> serde_json::Value {
     let out = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-        .args(["bench", "--runs", "1", "--json"])
+        .arg("bench")
+        .args(args)
+        .arg("--json")
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
@@ -15,7 +17,12 @@ fn bench_reports_every_stage_as_json() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn bench_reports_every_stage_as_json() {
+    let v = bench_json(&["--runs", "1"]);
     let inputs = v["inputs"].as_array().unwrap();
     assert_eq!(inputs.len(), 2, "synthetic sequence and the bundled sample");
     for i in inputs {

@@ -65,7 +65,7 @@ impl KeyGrid {
 
     /// Whether frame `t` enters the medians.
     fn used(&self, t: usize) -> bool {
-        t % self.sample == 0
+        t.is_multiple_of(self.sample)
     }
 
     /// Key used by frame `t`.
@@ -265,10 +265,10 @@ mod tests {
                 }).collect();
                 let grid = KeyGrid::sampled(n, step, half, sample);
                 let bg = key_backgrounds(&frames, &grid);
-                for k in 0..grid.windows.len() {
+                for (k, b) in bg.iter().enumerate() {
                     for y in 0..h {
                         for x in 0..w {
-                            prop_assert_eq!(bg[k].get(x, y).unwrap(), naive(&frames, &grid, k, x, y));
+                            prop_assert_eq!(b.get(x, y).unwrap(), naive(&frames, &grid, k, x, y));
                         }
                     }
                 }
