@@ -250,7 +250,9 @@ impl<'a> Model<'a> {
         let near = self.near_leg();
         let dir = self.track.direction;
         let n = cfg.outline_points;
-        let (sum, weight) = (0..self.track.frames.len())
+        // Frames scored in parallel, summed in frame order (the same total whatever the thread count).
+        let per_frame: Vec<(f64, f64)> = (0..self.track.frames.len())
+            .into_par_iter()
             .map(|k| {
                 let f = self.pose(params, k);
                 let ev = &evidence[k];
@@ -302,6 +304,9 @@ impl<'a> Model<'a> {
                 }
                 (s, w)
             })
+            .collect();
+        let (sum, weight) = per_frame
+            .iter()
             .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
         if weight > 0.0 {
             sum / weight
