@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 /// A `width` x `height` array stored row by row (`data[y * width + x]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Plane<T> {
     width: usize,
     height: usize,
@@ -21,6 +21,15 @@ impl<T: Copy + Default> Plane<T> {
 }
 
 impl<T: Copy> Plane<T> {
+    /// Makes this plane `width` x `height` filled with `value`, reusing its allocation when it is large
+    /// enough (scratch planes reused across frames).
+    pub fn reset(&mut self, width: usize, height: usize, value: T) {
+        self.data.clear();
+        self.data.resize(width * height, value);
+        self.width = width;
+        self.height = height;
+    }
+
     /// A plane filled with `value`.
     pub fn filled(width: usize, height: usize, value: T) -> Self {
         Self {

@@ -74,17 +74,31 @@ impl FrameEvidence {
 /// The vertical pass keeps one running sum per column and walks down the rows, so its inner loop runs
 /// along a row slice (contiguous, vectorised) instead of transposing the plane.
 pub fn box_blur(src: &Plane<f32>, r: usize) -> Plane<f32> {
-    if r == 0 || src.width() == 0 || src.height() == 0 {
-        return src.clone();
-    }
+    let mut scratch = BlurScratch::default();
     let mut a = src.clone();
-    let mut b = Plane::new(src.width(), src.height());
-    let mut acc = vec![0.0f32; src.width()];
-    for _ in 0..2 {
-        blur_rows(&a, r, &mut b);
-        blur_columns(&b, r, &mut acc, &mut a);
-    }
+    box_blur_in_place(&mut a, r, &mut scratch);
     a
+}
+
+/// Buffers [`box_blur_in_place`] reuses from call to call.
+#[derive(Default)]
+pub struct BlurScratch {
+    plane: Plane<f32>,
+    column_sums: Vec<f32>,
+}
+
+/// [`box_blur`] of `p` in place, with scratch buffers kept by the caller (no allocation per frame once they
+/// are large enough).
+pub fn box_blur_in_place(p: &mut Plane<f32>, r: usize, scratch: &mut BlurScratch) {
+    if r == 0 || p.width() == 0 || p.height() == 0 {
+        return;
+    }
+    scratch.plane.reset(p.width(), p.height(), 0.0);
+    scratch.column_sums.resize(p.width(), 0.0);
+    for _ in 0..2 {
+        blur_rows(p, r, &mut scratch.plane);
+        blur_columns(&scratch.plane, r, &mut scratch.column_sums, p);
+    }
 }
 
 /// Rows filtered together by [`blur_rows`]: each row's running sum is a chain of dependent additions, so
@@ -165,7 +179,7 @@ pub fn build(strength: &[&Plane<u8>], rects: &[Rect], blur_radius: usize) -> Vec
     strength
         .par_iter()
         .zip(rects.par_iter())
-        .map(|(e, rect)| {
+        .map_init(BlurScratch::default, |scratch, (e, rect)| {
             let mut crop = Plane::new(rect.width().max(1), rect.height().max(1));
             for (y, dst) in crop.rows_mut().enumerate() {
                 if rect.y0 + y >= e.height() || rect.width() == 0 {
@@ -176,7 +190,8 @@ pub fn build(strength: &[&Plane<u8>], rects: &[Rect], blur_radius: usize) -> Vec
                     *d = f32::from(s) / 255.0;
                 }
             }
-            let plane = box_blur(&crop, blur_radius);
+            let mut plane = crop;
+            box_blur_in_place(&mut plane, blur_radius, scratch);
             let max = plane.as_slice().iter().copied().fold(0.0f32, f32::max);
             FrameEvidence {
                 rect: *rect,

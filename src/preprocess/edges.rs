@@ -53,16 +53,39 @@ pub fn foreground_mask(
     threshold: u8,
     r: usize,
 ) -> Plane<u8> {
+    let mut scratch = EdgeScratch::default();
+    foreground_mask_into(frame, background, threshold, r, &mut scratch);
+    scratch.mask
+}
+
+/// Buffers [`moving_edge_frame_with`] reuses from frame to frame (a fresh 0.4 MB plane per frame costs a
+/// hundred page faults).
+#[derive(Default)]
+pub struct EdgeScratch {
+    raw: Vec<u8>,
+    horiz: Plane<u8>,
+    mask: Plane<u8>,
+}
+
+/// [`foreground_mask`] into `scratch.mask`.
+fn foreground_mask_into(
+    frame: &Plane<u8>,
+    background: &Plane<u8>,
+    threshold: u8,
+    r: usize,
+    scratch: &mut EdgeScratch,
+) {
     let (w, h) = (frame.width(), frame.height());
-    let mut horiz = Plane::<u8>::new(w, h);
-    let mut raw = vec![0u8; w];
+    let EdgeScratch { raw, horiz, mask } = scratch;
+    horiz.reset(w, h, 0);
+    raw.resize(w, 0);
     for ((f, b), out) in frame.rows().zip(background.rows()).zip(horiz.rows_mut()) {
         for ((m, &fv), &bv) in raw.iter_mut().zip(f).zip(b) {
             *m = u8::from(fv.abs_diff(bv) > threshold);
         }
-        dilate_row(&raw, r, out);
+        dilate_row(raw, r, out);
     }
-    let mut mask = Plane::<u8>::new(w, h);
+    mask.reset(w, h, 0);
     for y in 0..h {
         let lo = y.saturating_sub(r);
         let hi = (y + r).min(h - 1);
@@ -73,7 +96,6 @@ pub fn foreground_mask(
             }
         }
     }
-    mask
 }
 
 /// Moving-edge image `E_t` of one frame (see the module docs).
@@ -83,8 +105,26 @@ pub fn moving_edge_frame(
     threshold: u8,
     dilate_px: usize,
 ) -> Plane<u8> {
+    moving_edge_frame_with(
+        frame,
+        background,
+        threshold,
+        dilate_px,
+        &mut EdgeScratch::default(),
+    )
+}
+
+/// [`moving_edge_frame`] with scratch buffers kept by the caller.
+pub fn moving_edge_frame_with(
+    frame: &Plane<u8>,
+    background: &Plane<u8>,
+    threshold: u8,
+    dilate_px: usize,
+    scratch: &mut EdgeScratch,
+) -> Plane<u8> {
     let (w, h) = (frame.width(), frame.height());
-    let mask = foreground_mask(frame, background, threshold, dilate_px);
+    foreground_mask_into(frame, background, threshold, dilate_px, scratch);
+    let mask = &scratch.mask;
     let mut out = Plane::<u8>::new(w, h);
     if h < 3 {
         return out;

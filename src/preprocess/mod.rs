@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub use background::{key_backgrounds, KeyGrid};
-pub use edges::{foreground_mask, moving_edge_frame};
+pub use edges::{foreground_mask, moving_edge_frame, moving_edge_frame_with, EdgeScratch};
 
 use crate::io::{Sequence, SequenceInfo};
 use crate::plane::Plane;
@@ -216,12 +216,13 @@ pub fn moving_edges(
     let strength: Vec<Plane<u8>> = frames
         .par_iter()
         .enumerate()
-        .map(|(t, f)| {
-            moving_edge_frame(
+        .map_init(EdgeScratch::default, |scratch, (t, f)| {
+            moving_edge_frame_with(
                 f,
                 &backgrounds[grid.key_of(t)],
                 config.foreground_threshold,
                 config.dilate_px,
+                scratch,
             )
         })
         .collect();
