@@ -796,26 +796,30 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         t_ref: f64,
         centre_x: f64,
     }
-    // The candidates' refinements are independent: run them side by side.
-    let refined: Vec<(f64, f64, velocity::Refined)> = coarse
+    // The candidates' refinements are independent: run them side by side. Telling candidates apart and
+    // scoring their shape needs only a few golden-section steps; the chosen one gets the rest below.
+    let screening = config.refine_iterations.min(SCREENING_ITERATIONS);
+    let mut searches: Vec<(f64, f64, velocity::Search<'_>)> = coarse
         .par_iter()
         .map(|c| {
             let x0 = velocity::locate_1d(&proj, c.velocity);
             let t_ref = reference_frame(x0, c.velocity, w, n);
-            let r = velocity::refine(
+            let mut s = velocity::Search::start(
                 &down,
                 factor,
                 stride,
                 t_ref,
                 (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
                 config.refine_grid,
-                config.refine_iterations,
             );
-            (x0, t_ref, r)
+            s.step(screening);
+            (x0, t_ref, s)
         })
         .collect();
     let mut evals: Vec<Eval> = Vec::new();
-    for (c, &(x0, t_ref, ref r)) in coarse.iter().zip(&refined) {
+    for (c, (x0, t_ref, search)) in coarse.iter().zip(&searches) {
+        let (x0, t_ref) = (*x0, *t_ref);
+        let r = search.result();
         let u = r.velocity;
         let duplicate = evals.iter().any(|e| {
             e.cand.status == CandidateStatus::Scored
@@ -910,6 +914,10 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         });
     };
     evals[ci].cand.chosen = true;
+    // The chosen candidate's search, carried on to the full number of steps.
+    let search = &mut searches[ci].2;
+    search.step(config.refine_iterations - screening);
+    evals[ci].cand.velocity_px_per_frame = search.result().velocity;
     let mut warnings = Vec::new();
     for e in &evals[..ci] {
         if e.cand.status == CandidateStatus::Scored
@@ -1353,6 +1361,11 @@ fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> (f
         (outer as f64 / total, total)
     }
 }
+
+/// Golden-section steps each velocity candidate gets before the walker is chosen (the bracket shrinks to
+/// 0.15 of its width, a few hundredths of a coarse bin: plenty to tell candidates apart and to score their
+/// shape); the chosen candidate then runs the rest of [`GlobalConfig::refine_iterations`].
+const SCREENING_ITERATIONS: usize = 4;
 
 /// Benchmark entry point: best of `runs` timings of [`estimate`] on `edges`.
 ///

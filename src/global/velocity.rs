@@ -244,73 +244,136 @@ pub struct Refined {
 
 /// Maximises `Σ A_u²` over `u` in `[lo, hi]` on downsampled `frames` (scale `factor`), using every
 /// `stride`-th frame: a grid of `grid` points (robust to several local maxima), then `iterations`
-/// golden-section steps between the best point's neighbours.
+/// golden-section steps between the best point's neighbours (the estimator runs the [`Search`] in two
+/// parts; this is the one-go form the tests use).
+#[cfg(test)]
 pub fn refine(
     frames: &[Plane<f32>],
     factor: usize,
     stride: usize,
     t_ref: f64,
-    (lo, hi): (f64, f64),
+    range: (f64, f64),
     grid: usize,
     iterations: usize,
 ) -> Refined {
-    let (w, h) = (frames[0].width(), frames[0].height());
-    let score = |u: f64| {
-        let items: Vec<Shifted<'_, f32>> = frames
+    let mut s = Search::start(frames, factor, stride, t_ref, range, grid);
+    s.step(iterations);
+    s.result()
+}
+
+/// A [`refine`] in progress, which can be continued: the golden-section bracket and its two inner points.
+/// Running `a` steps, then `b` more, ends exactly where `a + b` steps in one go would.
+#[derive(Clone, Debug)]
+pub struct Search<'a> {
+    frames: &'a [Plane<f32>],
+    factor: usize,
+    stride: usize,
+    t_ref: f64,
+    /// Best grid point and its energy.
+    centre: (f64, f64),
+    at_edge: bool,
+    bracket: (f64, f64),
+    inner: [(f64, f64); 2],
+}
+
+impl<'a> Search<'a> {
+    /// The grid stage of [`refine`] and the first two golden-section points.
+    pub fn start(
+        frames: &'a [Plane<f32>],
+        factor: usize,
+        stride: usize,
+        t_ref: f64,
+        (lo, hi): (f64, f64),
+        grid: usize,
+    ) -> Self {
+        let mut s = Self {
+            frames,
+            factor,
+            stride,
+            t_ref,
+            centre: (0.0, 0.0),
+            at_edge: false,
+            bracket: (0.0, 0.0),
+            inner: [(0.0, 0.0); 2],
+        };
+        let grid = grid.max(3);
+        let step = (hi - lo) / (grid - 1) as f64;
+        let values: Vec<f64> = (0..grid)
+            .into_par_iter()
+            .map(|i| s.score(lo + step * i as f64))
+            .collect();
+        let best = (0..grid)
+            .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+            .unwrap_or(0);
+        s.at_edge = best == 0 || best == grid - 1;
+        let centre = lo + step * best as f64;
+        s.centre = (centre, values[best]);
+        let (a, b) = (centre - step, centre + step);
+        let (c, d) = (b - GOLDEN * (b - a), a + GOLDEN * (b - a));
+        s.bracket = (a, b);
+        s.inner = [(c, s.score(c)), (d, s.score(d))];
+        s
+    }
+
+    /// `Σ A_u²` at velocity `u`.
+    fn score(&self, u: f64) -> f64 {
+        let (w, h) = (self.frames[0].width(), self.frames[0].height());
+        let items: Vec<Shifted<'_, f32>> = self
+            .frames
             .iter()
             .enumerate()
-            .step_by(stride.max(1))
+            .step_by(self.stride.max(1))
             .map(|(t, plane)| Shifted {
                 plane,
-                dx: (u * (t as f64 - t_ref) / factor as f64) as f32,
+                dx: (u * (t as f64 - self.t_ref) / self.factor as f64) as f32,
                 dy: 0.0,
             })
             .collect();
         energy(&accumulate(&items, w, h))
-    };
-    let grid = grid.max(3);
-    let step = (hi - lo) / (grid - 1) as f64;
-    let values: Vec<f64> = (0..grid)
-        .into_par_iter()
-        .map(|i| score(lo + step * i as f64))
-        .collect();
-    let best = (0..grid)
-        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
-        .unwrap_or(0);
-    let at_edge = best == 0 || best == grid - 1;
-    let centre = lo + step * best as f64;
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (centre - step, centre + step);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (score(c), score(d));
-    for _ in 0..iterations {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = score(c);
+    }
+
+    /// `iterations` more golden-section steps.
+    pub fn step(&mut self, iterations: usize) {
+        let (mut a, mut b) = self.bracket;
+        let [(mut c, mut fc), (mut d, mut fd)] = self.inner;
+        for _ in 0..iterations {
+            if fc > fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - GOLDEN * (b - a);
+                fc = self.score(c);
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + GOLDEN * (b - a);
+                fd = self.score(d);
+            }
+        }
+        self.bracket = (a, b);
+        self.inner = [(c, fc), (d, fd)];
+    }
+
+    /// The best velocity so far.
+    pub fn result(&self) -> Refined {
+        let [(c, fc), (d, fd)] = self.inner;
+        let (velocity, energy) = if fc > fd { (c, fc) } else { (d, fd) };
+        let (velocity, energy) = if self.centre.1 > energy {
+            self.centre
         } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = score(d);
+            (velocity, energy)
+        };
+        Refined {
+            velocity,
+            energy,
+            at_edge: self.at_edge,
         }
     }
-    let (velocity, energy) = if fc > fd { (c, fc) } else { (d, fd) };
-    let (velocity, energy) = if values[best] > energy {
-        (centre, values[best])
-    } else {
-        (velocity, energy)
-    };
-    Refined {
-        velocity,
-        energy,
-        at_edge,
-    }
 }
+
+/// The golden-section ratio `(sqrt 5 - 1) / 2`.
+const GOLDEN: f64 = 0.618_033_988_749_894_8;
 
 #[cfg(test)]
 mod tests {
