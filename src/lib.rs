@@ -8,6 +8,7 @@
 //! [`angles`] and [`capture`].
 
 pub mod angles;
+pub mod batch;
 pub mod body;
 pub mod capture;
 pub mod cli;

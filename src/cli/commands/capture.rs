@@ -1,12 +1,19 @@
 //! `gaitcap capture`: the whole extraction on a frame folder or video, writing `capture.json` and the
 //! exports (BVH, glTF, GLB, USD, camera, contours) and `report.html` into one output folder.
+//!
+//! One input is captured into the output folder itself. Several inputs, a folder of sequences or a
+//! `--manifest` make a batch (`super::batch`): one output folder per sequence, run in parallel.
 
-use std::path::PathBuf;
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::batch;
+use crate::batch::{is_collection, Shard, CAPTURE_FILE};
+use crate::capture::Capture;
 use crate::export::{write_all, ExportConfig, Format};
 use crate::io::{self, InputConfig};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
@@ -15,12 +22,40 @@ use crate::rig::{self, Arms, RigConfig};
 
 /// Arguments of `gaitcap capture`.
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = AFTER_HELP)]
 pub struct Args {
-    /// A folder of PNG/JPEG frames, or a video (mp4, avi, mov, mkv, webm)
-    pub input: PathBuf,
-    /// Output folder (must not exist or be empty, unless --force)
-    #[arg(short, long)]
-    pub output: PathBuf,
+    /// Sequences: frame folders (PNG/JPEG) or videos (mp4, avi, mov, mkv, webm), or folders of sequences
+    #[arg(
+        value_name = "INPUT",
+        required_unless_present = "manifest",
+        conflicts_with = "manifest"
+    )]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder (must not exist or be empty, unless --force); for a batch, the parent of one folder per
+    /// sequence
+    #[arg(
+        short,
+        long,
+        required_unless_present = "manifest",
+        conflicts_with = "manifest"
+    )]
+    pub output: Option<PathBuf>,
+    /// Batch from a manifest: `.csv` with header input,output[,height_m][,fps] or `.jsonl` with those keys;
+    /// relative paths are taken from the manifest's folder
+    #[arg(long, value_name = "FILE")]
+    pub manifest: Option<PathBuf>,
+    /// Take only share I of N of the batch (every N-th sequence from the I-th, 1-based), for job arrays
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Sequences captured at once in a batch (default: the number of cores)
+    #[arg(short, long, value_name = "N")]
+    pub jobs: Option<NonZeroUsize>,
+    /// Treat even a single input as a batch (OUTPUT becomes the parent of its folder)
+    #[arg(long)]
+    pub batch: bool,
+    /// Write a batch summary, one row per sequence: `.csv` or `.jsonl`
+    #[arg(long, value_name = "FILE")]
+    pub summary: Option<PathBuf>,
     /// The walker's height in metres: sets the pixel-to-metre scale of stride, speed and exports
     #[arg(long, default_value_t = DEFAULT_HEIGHT_M)]
     pub height_m: f64,
@@ -33,12 +68,30 @@ pub struct Args {
     /// Arm motion in the exports: at rest (not measured) or a normative swing marked as synthesised
     #[arg(long, value_enum, default_value_t = Arms::Rest)]
     pub arms: Arms,
-    /// Replace an existing output folder
+    /// Replace an existing output folder; in a batch, also redo sequences already captured
     #[arg(long)]
     pub force: bool,
-    /// Print no progress
+    /// Print no progress (and, for a batch, no summary table; failures are still reported)
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+const AFTER_HELP: &str = "\
+Batch: several INPUTs, a folder whose entries are sequences (sub-folders of frames and/or videos), or \
+--manifest make OUTPUT a parent folder with one folder per sequence, named after the input (`-2`, `-3` \
+added on collisions). Sequences run in parallel (--jobs) with one progress bar; a sequence that fails is \
+reported and skipped, and a table sums up at the end. A sequence whose output folder already holds a \
+readable capture.json is skipped unless --force. Exit code: 0 when every sequence is ok or skipped, 1 when \
+any failed (or the batch could not start), 2 for bad usage.
+
+Examples:
+  gaitcap capture walk.mp4 -o out/walk --height-m 1.7
+  gaitcap capture database/ -o out --jobs 2 --summary out/summary.csv
+  gaitcap capture --manifest db.csv --shard 3/8";
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    s.parse()
+        .map_err(|e: crate::batch::BatchError| e.to_string())
 }
 
 fn formats(names: &[String]) -> Result<Vec<Format>> {
@@ -55,42 +108,63 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
         .collect()
 }
 
-/// Runs `gaitcap capture`.
+/// What every capture of one command shares.
+#[derive(Debug)]
+pub(crate) struct Settings {
+    /// Export formats.
+    pub formats: Vec<Format>,
+    /// Arm motion in the exports.
+    pub arms: Arms,
+    /// Whether an output folder holding results may be replaced.
+    pub overwrite: Overwrite,
+}
+
+/// One sequence to capture.
+#[derive(Debug)]
+pub(crate) struct Target<'a> {
+    /// Frame folder or video.
+    pub input: &'a Path,
+    /// Output folder.
+    pub output: &'a Path,
+    /// The walker's height, metres.
+    pub height_m: f64,
+    /// Frame rate, `None` for the input's own.
+    pub fps: Option<f64>,
+}
+
+/// What one capture produced.
+#[derive(Debug)]
+pub(crate) struct Captured {
+    /// The capture (as written to `capture.json`).
+    pub capture: Capture,
+    /// The output folder, now in place.
+    pub dir: PathBuf,
+    /// Wall time of each pipeline stage, seconds.
+    pub timings: Vec<(Stage, f64)>,
+}
+
+/// Captures one sequence into its own output folder, staged and renamed into place when complete.
+/// `progress` gets a short message as each step starts.
 ///
 /// # Errors
-/// Bad input, no walker found, or an output that cannot be written.
-#[allow(clippy::print_stdout)]
-pub fn run(args: &Args) -> Result<()> {
-    let formats = formats(&args.format)?;
-    let overwrite = if args.force {
-        Overwrite::Force
-    } else {
-        Overwrite::Refuse
-    };
+/// An output that holds results (unless forced), bad input, no walker found, or a write error.
+pub(crate) fn capture_one(
+    target: &Target<'_>,
+    settings: &Settings,
+    progress: &mut dyn FnMut(String),
+) -> Result<Captured> {
     // Refuse an existing output before any work is done.
-    let staged = StagedDir::new(&args.output, overwrite)?;
-    let started = Instant::now();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new_spinner();
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
-                .expect("valid template"),
-        );
-        b.enable_steady_tick(std::time::Duration::from_millis(120));
-        b
-    };
-    bar.set_message(format!("reading {}", args.input.display()));
+    let staged = StagedDir::new(target.output, settings.overwrite)?;
+    progress(format!("reading {}", target.input.display()));
     let seq = io::open(
-        &args.input,
+        target.input,
         &InputConfig {
-            fps: args.fps,
+            fps: target.fps,
             keep_colour: false,
         },
     )?;
     let cfg = PipelineConfig {
-        height_m: args.height_m,
+        height_m: target.height_m,
         ..PipelineConfig::default()
     };
     let mut last = Instant::now();
@@ -101,64 +175,133 @@ pub fn run(args: &Args) -> Result<()> {
             timings.push((s, last.elapsed().as_secs_f64()));
         }
         last = Instant::now();
-        bar.set_message(format!("{} ({} frames)", stage.label(), seq.info.frames));
+        progress(format!("{} ({} frames)", stage.label(), seq.info.frames));
     })
-    .with_context(|| format!("cannot capture {}", args.input.display()))?;
+    .with_context(|| format!("cannot capture {}", target.input.display()))?;
     if let Some(s) = current {
         timings.push((s, last.elapsed().as_secs_f64()));
     }
-    bar.set_message("writing results");
-    let capture = &out.capture;
-    let json = serde_json::to_vec_pretty(capture)?;
-    write_bytes_atomic(&staged.path().join("capture.json"), &json)?;
-    if !formats.is_empty() {
+    progress("writing results".into());
+    let capture = out.capture;
+    let json = serde_json::to_vec_pretty(&capture)?;
+    write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json)?;
+    if !settings.formats.is_empty() {
         let rig = rig::build(
-            capture,
+            &capture,
             &RigConfig {
-                arms: args.arms,
+                arms: settings.arms,
                 ..RigConfig::default()
             },
         )?;
         let export = ExportConfig {
-            formats,
+            formats: settings.formats.clone(),
             ..ExportConfig::default()
         };
-        write_all(staged.path(), &rig, capture, &export, Overwrite::Refuse)?;
+        write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse)?;
     }
-    bar.set_message("writing report.html");
-    crate::report::html::write(&staged.path().join("report.html"), capture, &args.input)
+    progress("writing report.html".into());
+    crate::report::html::write(&staged.path().join("report.html"), &capture, target.input)
         .context("cannot write report.html")?;
     let dir = staged.commit()?;
-    bar.finish_and_clear();
-    let gait = &capture.extras["gait"];
-    if !args.quiet {
-        for w in capture.extras["warnings"].as_array().into_iter().flatten() {
-            eprintln!("warning: {}", w.as_str().unwrap_or_default());
-        }
-        let total = started.elapsed().as_secs_f64();
-        println!(
-            "captured {} of {} frames in {:.1} s ({:.0} frames/s) -> {}",
-            capture.per_frame.len(),
-            seq.info.frames,
-            total,
-            seq.info.frames as f64 / total.max(1e-9),
-            dir.display()
-        );
-        println!(
-            "  walking {}, gait period {:.2} frames ({:.2} s), cadence {:.1} steps/min, stride {:.2} m, speed {:.2} m/s (height {} m)",
-            gait["direction"].as_str().unwrap_or_default(),
-            capture.subject.gait_period_frames,
-            gait["period_s"].as_f64().unwrap_or_default(),
-            gait["cadence_steps_per_min"].as_f64().unwrap_or_default(),
-            gait["stride_m"].as_f64().unwrap_or_default(),
-            gait["speed_m_per_s"].as_f64().unwrap_or_default(),
-            args.height_m
-        );
-        let stages: Vec<String> = timings
-            .iter()
-            .map(|(s, t)| format!("{} {:.2} s", s.label(), t))
-            .collect();
-        println!("  stages: {}", stages.join(", "));
+    Ok(Captured {
+        capture,
+        dir,
+        timings,
+    })
+}
+
+/// Runs `gaitcap capture`.
+///
+/// # Errors
+/// Bad input, no walker found, or an output that cannot be written; for a batch, any sequence failed.
+pub fn run(args: &Args) -> Result<()> {
+    let settings = Settings {
+        formats: formats(&args.format)?,
+        arms: args.arms,
+        overwrite: if args.force {
+            Overwrite::Force
+        } else {
+            Overwrite::Refuse
+        },
+    };
+    let single = args.manifest.is_none()
+        && !args.batch
+        && args.inputs.len() == 1
+        && !is_collection(&args.inputs[0]);
+    if !single {
+        return batch::run(args, &settings);
     }
+    if args.shard.is_some() || args.summary.is_some() {
+        bail!("--shard and --summary apply to a batch (several inputs, a folder of sequences or --manifest)\n\nhint: add --batch to treat one input as a batch of one (OUTPUT then becomes its parent folder)");
+    }
+    let (input, output) = match (args.inputs.first(), &args.output) {
+        (Some(i), Some(o)) => (i, o),
+        _ => bail!("capture needs an input and --output"),
+    };
+    run_single(
+        &Target {
+            input,
+            output,
+            height_m: args.height_m,
+            fps: args.fps,
+        },
+        &settings,
+        args.quiet,
+    )
+}
+
+#[allow(clippy::print_stdout)]
+fn run_single(target: &Target<'_>, settings: &Settings, quiet: bool) -> Result<()> {
+    let started = Instant::now();
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new_spinner();
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+                .expect("valid template"),
+        );
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
+        b
+    };
+    let done = capture_one(target, settings, &mut |m| bar.set_message(m));
+    bar.finish_and_clear();
+    let Captured {
+        capture,
+        dir,
+        timings,
+    } = done?;
+    if quiet {
+        return Ok(());
+    }
+    let gait = &capture.extras["gait"];
+    for w in capture.extras["warnings"].as_array().into_iter().flatten() {
+        eprintln!("warning: {}", w.as_str().unwrap_or_default());
+    }
+    let total = started.elapsed().as_secs_f64();
+    let frames = capture.source.frames;
+    println!(
+        "captured {} of {} frames in {:.1} s ({:.0} frames/s) -> {}",
+        capture.per_frame.len(),
+        frames,
+        total,
+        frames as f64 / total.max(1e-9),
+        dir.display()
+    );
+    println!(
+        "  walking {}, gait period {:.2} frames ({:.2} s), cadence {:.1} steps/min, stride {:.2} m, speed {:.2} m/s (height {} m)",
+        gait["direction"].as_str().unwrap_or_default(),
+        capture.subject.gait_period_frames,
+        gait["period_s"].as_f64().unwrap_or_default(),
+        gait["cadence_steps_per_min"].as_f64().unwrap_or_default(),
+        gait["stride_m"].as_f64().unwrap_or_default(),
+        gait["speed_m_per_s"].as_f64().unwrap_or_default(),
+        target.height_m
+    );
+    let stages: Vec<String> = timings
+        .iter()
+        .map(|(s, t)| format!("{} {:.2} s", s.label(), t))
+        .collect();
+    println!("  stages: {}", stages.join(", "));
     Ok(())
 }

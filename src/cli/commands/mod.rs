@@ -1,5 +1,6 @@
-//! One module per subcommand.
+//! One module per subcommand (and `batch`, the batch side of `capture`).
 
+pub mod batch;
 pub mod bench;
 pub mod capture;
 pub mod eval;
