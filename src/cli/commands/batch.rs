@@ -27,6 +27,13 @@ use crate::batch::{
 };
 use crate::output::Overwrite;
 
+/// Most sequences run at once when `--jobs` is not given, whatever the core count. Each sequence's pipeline
+/// already spreads its parallel stages over every core, so more sequences at once only fill its serial
+/// steps, while each holds its decoded frames and edges in memory (190 MB for 100 frames at 720x576, 1.3 GB
+/// for 230 frames at 1768x994, measured 2026-12-12); the cap bounds that memory on many-core machines. It is
+/// a judgement, not a measured optimum: `--jobs` overrides it.
+const DEFAULT_JOBS_CAP: usize = 4;
+
 /// How often the progress bar redraws its elapsed time and ETA.
 const TICK: Duration = Duration::from_millis(200);
 
@@ -53,7 +60,11 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
     let workers = args
         .jobs
         .map_or_else(
-            || std::thread::available_parallelism().map_or(1, usize::from),
+            || {
+                std::thread::available_parallelism()
+                    .map_or(1, usize::from)
+                    .min(DEFAULT_JOBS_CAP)
+            },
             usize::from,
         )
         .min(todo.len())
@@ -99,7 +110,13 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
                     });
                     let r = capture_job(job, args, settings);
                     if let Some(e) = &r.error {
-                        bar.suspend(|| eprintln!("error: {}: {e}", job.name));
+                        // Name the sequence unless the message already starts with it.
+                        let name = if e.starts_with(&job.name) {
+                            String::new()
+                        } else {
+                            format!("{}: ", job.name)
+                        };
+                        bar.suspend(|| eprintln!("error: {name}{e}"));
                     }
                     *lock(&rows[k]) = Some(r);
                     bar.set_message({

@@ -47,7 +47,7 @@ pub struct Args {
     /// Take only share I of N of the batch (every N-th sequence from the I-th, 1-based), for job arrays
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     pub shard: Option<Shard>,
-    /// Sequences captured at once in a batch (default: the number of cores)
+    /// Sequences captured at once in a batch (default: the number of cores, at most 4)
     #[arg(short, long, value_name = "N")]
     pub jobs: Option<NonZeroUsize>,
     /// Treat even a single input as a batch (OUTPUT becomes the parent of its folder)
