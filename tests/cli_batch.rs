@@ -1,5 +1,5 @@
-//! `gaitcap capture` on batches, end to end through the binary: several inputs, a folder of sequences with a
-//! bad one in it, re-runs that skip finished sequences, `--force`, CSV and JSON-lines manifests split into
+//! `gaitcap capture` on batches, end to end through the binary: several inputs, a folder of sequences with
+//! bad ones in it, re-runs that skip finished sequences, `--force`, CSV and JSON-lines manifests split into
 //! shards, and the errors for bad manifests and flags.
 //!
 //! Sequences are small synthetic walkers (320x256, 40 frames) so each capture takes about a second.
@@ -112,6 +112,8 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     synth(cwd, "db/a", 1, false);
     synth(cwd, "db/b", 2, true);
     bad_sequence(&cwd.join("db/bad"));
+    // A video entry is a sequence too; this one is not a video at all.
+    std::fs::write(cwd.join("db/broken.mp4"), b"no moov atom here").unwrap();
     std::fs::write(cwd.join("db/notes.txt"), "not a sequence").unwrap();
     let batch = |summary: &str, extra: &[&str]| {
         let mut args = vec![
@@ -137,22 +139,31 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
         stderr.contains("error: bad: db/bad/0000.png: cannot decode image"),
         "{stderr}"
     );
-    assert!(stderr.contains("1 of 3 sequences failed"), "{stderr}");
+    assert!(
+        stderr.contains("error: broken: db/broken.mp4: "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("2 of 4 sequences failed"), "{stderr}");
     assert!(
         stderr.contains("passed over 1 file(s)") && stderr.contains("notes.txt"),
         "{stderr}"
     );
     let table: Vec<&str> = stdout.lines().collect();
     assert!(table[0].starts_with("sequence  status"), "{stdout}");
-    for (k, (name, status)) in [("a", "ok"), ("b", "ok"), ("bad", "failed")]
-        .iter()
-        .enumerate()
+    for (k, (name, status)) in [
+        ("a", "ok"),
+        ("b", "ok"),
+        ("bad", "failed"),
+        ("broken", "failed"),
+    ]
+    .iter()
+    .enumerate()
     {
         let cells: Vec<&str> = table[k + 1].split_whitespace().collect();
         assert_eq!((cells[0], cells[1]), (*name, *status), "{stdout}");
     }
     assert!(
-        table[4].starts_with("3 sequences: 2 ok, 0 skipped, 1 failed"),
+        table[5].starts_with("4 sequences: 2 ok, 0 skipped, 2 failed"),
         "{stdout}"
     );
     let a = read_capture(&cwd.join("out/a"));
@@ -176,6 +187,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
         run1["bad"]
     );
     assert_eq!(run1["bad"]["period_s"], "");
+    assert_eq!(run1["broken"]["status"], "failed");
     let stamp = modified(&cwd.join("out/a/capture.json"));
 
     // The summary file is never overwritten without --force, and that is checked before any work.
@@ -188,7 +200,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     );
     assert!(text(&again.stdout).is_empty());
 
-    // A re-run skips the finished sequences and tries the bad one again.
+    // A re-run skips the finished sequences and tries the bad ones again.
     let rerun = batch("out/run2.jsonl", &[]);
     assert_code(&rerun, 1);
     assert!(
@@ -210,6 +222,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
 
     // Without the bad sequence the batch succeeds.
     std::fs::remove_dir_all(cwd.join("db/bad")).unwrap();
+    std::fs::remove_file(cwd.join("db/broken.mp4")).unwrap();
     let clean = batch("out/run3.csv", &[]);
     assert_code(&clean, 0);
     assert!(
