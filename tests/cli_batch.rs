@@ -211,10 +211,11 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     let run2 = jsonl_summary(&cwd.join("out/run2.jsonl"));
     assert_eq!(run2["a"]["status"], "skipped");
     assert_eq!(run2["b"]["status"], "skipped");
-    assert_eq!(
-        run2["b"]["period_s"].as_f64().unwrap(),
-        period,
-        "read back from capture.json"
+    // Read back from capture.json: the same number, up to the last bit of a decimal round trip.
+    let reread = run2["b"]["period_s"].as_f64().unwrap();
+    assert!(
+        (reread - period).abs() <= 1e-12 * period.abs(),
+        "read back from capture.json: {reread} vs {period}"
     );
     assert_eq!(run2["bad"]["status"], "failed");
     assert!(run2["bad"]["frames"].is_null());
