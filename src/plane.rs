@@ -116,7 +116,43 @@ impl<T> Plane<T> {
 }
 
 impl Plane<f32> {
+    /// [`Self::sample_bilinear`] at `((x + dx) as f32, (y + dy) as f32)` for every integer `dx, dy` in
+    /// `-r..=r`, raster order (`dy` outer), into `out` (`(2r+1)^2` values): the same values as sampling one by
+    /// one, with the border checks done once for the whole neighbourhood when it lies inside the plane.
+    pub fn sample_bilinear_grid(&self, x: f64, y: f64, r: usize, out: &mut [f32]) {
+        let side = 2 * r + 1;
+        let ri = r as i64;
+        let at = |k: usize| {
+            let (dx, dy) = ((k % side) as i64 - ri, (k / side) as i64 - ri);
+            ((x + dx as f64) as f32, (y + dy as f64) as f32)
+        };
+        let (lo, hi) = (at(0), at(side * side - 1));
+        let interior = lo.0 >= 0.0
+            && lo.1 >= 0.0
+            && (hi.0 as usize) < self.width.saturating_sub(1)
+            && (hi.1 as usize) < self.height.saturating_sub(1);
+        if !interior {
+            for (k, o) in out.iter_mut().enumerate().take(side * side) {
+                let (sx, sy) = at(k);
+                *o = self.sample_bilinear(sx, sy);
+            }
+            return;
+        }
+        for (k, o) in out.iter_mut().enumerate().take(side * side) {
+            // The same arithmetic as `sample_bilinear`, position by position.
+            let (sx, sy) = at(k);
+            let (xi, yi) = (sx as usize, sy as usize);
+            let (fx, fy) = (sx - xi as f32, sy - yi as f32);
+            let i = yi * self.width + xi;
+            let d = &self.data[i..i + self.width + 2];
+            let top = d[0] * (1.0 - fx) + d[1] * fx;
+            let bottom = d[self.width] * (1.0 - fx) + d[self.width + 1] * fx;
+            *o = top * (1.0 - fy) + bottom * fy;
+        }
+    }
+
     /// Bilinear sample at real coordinates (pixel centres at integers); 0 outside the plane.
+    #[inline]
     pub fn sample_bilinear(&self, x: f32, y: f32) -> f32 {
         if !(x >= 0.0 && y >= 0.0) {
             return 0.0;
@@ -154,5 +190,31 @@ mod tests {
         let p = Plane::from_vec(2, 2, vec![0.0f32, 1.0, 2.0, 3.0]);
         assert!((p.sample_bilinear(0.5, 0.5) - 1.5).abs() < 1e-6);
         assert_eq!(p.sample_bilinear(-1.0, 0.0), 0.0);
+    }
+
+    /// The neighbourhood sampler gives exactly the one-by-one samples, inside, at the borders and outside.
+    #[test]
+    fn grid_samples_are_the_single_samples() {
+        let (w, h) = (9, 7);
+        let p = Plane::from_vec(w, h, (0..w * h).map(|i| (i * 37 % 11) as f32).collect());
+        let mut out = [0.0f32; 25];
+        for &(x, y) in &[
+            (4.3, 3.6),
+            (1.0, 1.0),
+            (0.2, 5.9),
+            (7.7, 2.5),
+            (-3.0, 2.0),
+            (8.5, 6.5),
+        ] {
+            for r in [1usize, 2] {
+                p.sample_bilinear_grid(x, y, r, &mut out);
+                let side = 2 * r + 1;
+                for k in 0..side * side {
+                    let (dx, dy) = ((k % side) as f64 - r as f64, (k / side) as f64 - r as f64);
+                    let want = p.sample_bilinear((x + dx) as f32, (y + dy) as f32);
+                    assert_eq!(out[k].to_bits(), want.to_bits(), "({x}, {y}) r {r} k {k}");
+                }
+            }
+        }
     }
 }

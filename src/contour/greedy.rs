@@ -104,6 +104,7 @@ pub fn iterate<'a>(
     let side = (2 * r + 1) as usize;
     let mut cand = Vec::with_capacity(side * side);
     let mut terms = vec![[0.0f64; 5]; side * side];
+    let mut image = vec![0.0f32; side * side];
     let mut moved = 0;
     for i in 0..n {
         let ctx = context(i, points);
@@ -114,6 +115,8 @@ pub fn iterate<'a>(
                 cand.push(v + DVec2::new(f64::from(dx), f64::from(dy)));
             }
         }
+        ctx.image
+            .sample_bilinear_grid(v.x, v.y, r.unsigned_abs() as usize, &mut image);
         let prev = (i > 0 || closed).then(|| points[(i + n - 1) % n]);
         let next = (i + 1 < n || closed).then(|| points[(i + 1) % n]);
         let (mut imin, mut imax) = (f64::MAX, f64::MIN);
@@ -133,7 +136,7 @@ pub fn iterate<'a>(
                 .flatten()
                 .map(|q| (p - *q).length())
                 .sum();
-            let img = f64::from(ctx.image.sample_bilinear(p.x as f32, p.y as f32));
+            let img = f64::from(image[k]);
             imin = imin.min(img);
             imax = imax.max(img);
             let s = ctx
