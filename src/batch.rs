@@ -233,10 +233,10 @@ fn sequence_name(input: &Path) -> String {
         .unwrap_or_else(|| "sequence".into())
 }
 
-/// A manifest row as written in a JSON-lines manifest.
+/// A manifest row: the keys of a JSON line, or the cells of a CSV row.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct JsonRow {
+struct ManifestRow {
     input: String,
     output: String,
     #[serde(default)]
@@ -321,7 +321,7 @@ pub fn read_manifest(path: &Path) -> Result<Vec<Job>, BatchError> {
 }
 
 /// CSV rows with their line numbers.
-fn csv_rows(text: &str, shown: &str) -> Result<Vec<(u64, JsonRow)>, BatchError> {
+fn csv_rows(text: &str, shown: &str) -> Result<Vec<(u64, ManifestRow)>, BatchError> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
@@ -382,7 +382,7 @@ fn csv_rows(text: &str, shown: &str) -> Result<Vec<(u64, JsonRow)>, BatchError> 
         };
         rows.push((
             line,
-            JsonRow {
+            ManifestRow {
                 input: cell("input").to_string(),
                 output: cell("output").to_string(),
                 height_m: number("height_m")?,
@@ -394,14 +394,14 @@ fn csv_rows(text: &str, shown: &str) -> Result<Vec<(u64, JsonRow)>, BatchError> 
 }
 
 /// JSON-lines rows with their line numbers.
-fn json_rows(text: &str, shown: &str) -> Result<Vec<(u64, JsonRow)>, BatchError> {
+fn json_rows(text: &str, shown: &str) -> Result<Vec<(u64, ManifestRow)>, BatchError> {
     let mut rows = Vec::new();
     for (k, l) in text.lines().enumerate() {
         let line = k as u64 + 1;
         if l.trim().is_empty() {
             continue;
         }
-        let row: JsonRow = serde_json::from_str(l).map_err(|e| BatchError::Manifest {
+        let row: ManifestRow = serde_json::from_str(l).map_err(|e| BatchError::Manifest {
             path: shown.to_string(),
             line,
             problem: format!("{e} (each line must be an object with keys input, output and optionally height_m, fps)"),
