@@ -209,10 +209,10 @@ mod tests {
             for r in [1usize, 2] {
                 p.sample_bilinear_grid(x, y, r, &mut out);
                 let side = 2 * r + 1;
-                for k in 0..side * side {
+                for (k, got) in out.iter().enumerate().take(side * side) {
                     let (dx, dy) = ((k % side) as f64 - r as f64, (k / side) as f64 - r as f64);
                     let want = p.sample_bilinear((x + dx) as f32, (y + dy) as f32);
-                    assert_eq!(out[k].to_bits(), want.to_bits(), "({x}, {y}) r {r} k {k}");
+                    assert_eq!(got.to_bits(), want.to_bits(), "({x}, {y}) r {r} k {k}");
                 }
             }
         }
