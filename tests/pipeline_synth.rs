@@ -1,14 +1,13 @@
 //! The whole extraction on the synthetic walker against its ground truth: the rigid gait model (issue 4)
 //! and the final capture (issue 5) against the raw normative prior, per seed.
 
-use gaitcap::body::WINTER;
 use gaitcap::capture::Capture;
 use gaitcap::eval::{evaluate, Evaluation};
-use gaitcap::io::{Sequence, SequenceInfo};
-use gaitcap::model::body2d::LegGeometry;
-use gaitcap::model::normative::NormativeCurves;
 use gaitcap::pipeline::{self, PipelineConfig};
-use gaitcap::synth::{self, Background, SynthConfig, Trousers, WalkDirection};
+use gaitcap::synth::{self, Background, SynthConfig, WalkDirection};
+
+mod common;
+use common::{prior_capture, scene, scene_name, seed_count, sequence};
 
 struct Row {
     name: String,
@@ -16,64 +15,6 @@ struct Row {
     capture: Evaluation,
     prior: Evaluation,
     diag: String,
-}
-
-fn scene(seed: u64) -> SynthConfig {
-    SynthConfig {
-        seed,
-        background: if seed.is_multiple_of(2) {
-            Background::Clutter
-        } else {
-            Background::Plain
-        },
-        direction: if seed.is_multiple_of(3) {
-            WalkDirection::Rtl
-        } else {
-            WalkDirection::Ltr
-        },
-        distractor: seed.is_multiple_of(5),
-        trousers: if seed.is_multiple_of(7) {
-            Trousers::Wide
-        } else {
-            Trousers::Normal
-        },
-        ..SynthConfig::default()
-    }
-}
-
-/// The normative mean at the TRUE phase of each leg: what a method that only replays the prior would give.
-fn prior_capture(truth: &Capture) -> Capture {
-    let curves = NormativeCurves::embedded();
-    let offset = LegGeometry::new(&WINTER, 1.0).ankle_offset_deg;
-    let hs = truth.heel_strikes.clone().unwrap();
-    let period = truth.subject.gait_period_frames;
-    let mut c = truth.clone();
-    for f in &mut c.per_frame {
-        for (leg, strikes) in [(&mut f.legs.left, &hs.left), (&mut f.legs.right, &hs.right)] {
-            let t0 = strikes[0];
-            let phase = ((f.index as f64 - t0) / period).rem_euclid(1.0);
-            leg.hip_deg = curves.hip.mean.sample(phase);
-            leg.knee_deg = curves.knee.mean.sample(phase);
-            // The clinical ankle plus the model's own image-plane foot offset (what the model starts from).
-            leg.ankle_deg = curves.ankle.mean.sample(phase) + offset;
-        }
-    }
-    c
-}
-
-/// The in-memory sequence of a synthetic render, as the frame reader would give it.
-fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
-    Sequence {
-        info: SequenceInfo {
-            width: cfg.width as usize,
-            height: cfg.height as usize,
-            fps: cfg.fps,
-            frames: gray.len(),
-            source: format!("synth seed {}", cfg.seed).into(),
-        },
-        gray,
-        colour: None,
-    }
 }
 
 fn run(seed: u64) -> Row {
@@ -88,17 +29,7 @@ fn run(seed: u64) -> Row {
     let rigid = res.capture_of(&seq, &res.gait.frames, &pcfg);
     let truth = out.truth.clone();
     Row {
-        name: format!(
-            "seed {seed:2} {:?} {:?}{}{}",
-            cfg.background,
-            cfg.direction,
-            if cfg.distractor { " distractor" } else { "" },
-            if cfg.trousers == Trousers::Wide {
-                " wide"
-            } else {
-                ""
-            }
-        ),
+        name: scene_name(&cfg),
         rigid: evaluate(&rigid, &truth),
         capture: evaluate(&res.capture, &truth),
         prior: evaluate(&prior_capture(&truth), &truth),
@@ -124,10 +55,7 @@ fn mean(rows: &[Row], f: impl Fn(&Row) -> f64) -> f64 {
 /// gaitcap reaches: see README.md for the measured table.
 #[test]
 fn capture_beats_the_rigid_model_and_the_prior() {
-    let n: u64 = std::env::var("GAITCAP_SEEDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(20);
+    let n = seed_count();
     let rows: Vec<Row> = (1..=n).map(run).collect();
     println!(
         "{:<34} {:>17} {:>17} {:>17} {:>6} {:>6} {:>5}",

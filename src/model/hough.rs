@@ -1,10 +1,11 @@
 //! Leg widths by line Hough transform (the paper's "Global Leg Shape Extraction", Eq. 4).
 //!
 //! For each frame and each leg segment (thigh: hip to knee; shank: knee to ankle) a (rho, theta) line Hough
-//! transform is computed over a band around the model's segment axis, with theta restricted to a few degrees
-//! about the model's orientation and votes weighted by edge strength. The pair of peaks on opposite sides of
-//! the axis, at (nearly) the same orientation and at a separation within the expected range, gives the leg
-//! width of that frame and its strength `p_t`; [`weighted_width`] combines frames by Eq. 4,
+//! transform is computed over a band around the model's segment axis (stopping short of a bent joint), with
+//! theta restricted to a few degrees about the model's orientation and votes weighted by edge strength. A
+//! pair of peaks on opposite sides of the axis, at (nearly) the same orientation and at a separation within
+//! the expected range, gives the leg width of that frame and its strength `p_t`: the innermost strong line
+//! on each side if they make a pair, else the strongest pair; [`weighted_width`] combines frames by Eq. 4,
 //! `w_m = sum(p_t w_t) / sum(p_t)`. The paper publishes no Hough parameters: the defaults below follow
 //! `METHOD.md` 1.5 (theta within +-12 deg of the model angle, 1 deg and 1 px bins), except that the widths
 //! searched are a wide absolute range in units of height rather than 0.5-1.6 times the bare-leg prior, which
@@ -14,6 +15,14 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::plane::Plane;
+
+/// Fraction of the segment's length trimmed at each end at least, where the joint's bulge and the next
+/// segment confuse the edges.
+const END_TRIM: f64 = 0.12;
+/// Largest joint bend the end trim follows, degrees (a knee in swing bends up to about 65 deg).
+const MAX_TRIMMED_BEND_DEG: f64 = 70.0;
+/// Least fraction of the segment's length the band must keep after trimming for its lines to be read.
+const MIN_BAND_FRACTION: f64 = 0.3;
 
 /// Hough settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,6 +40,13 @@ pub struct HoughConfig {
     pub max_pair_theta_bins: usize,
     /// Margin of the band searched beyond half the largest width, pixels.
     pub band_margin_px: f64,
+    /// A line at least this fraction of the strongest on its side of the axis counts as a candidate edge of
+    /// the leg itself; the innermost candidate on each side is paired first. Faint texture and shading
+    /// lines inside a leg reach about a tenth of a leg edge.
+    pub inner_edge_ratio: f64,
+    /// Lines within this distance of the innermost candidate (at the segment's middle) are taken for the
+    /// same edge, pixels.
+    pub edge_cluster_px: f64,
 }
 
 impl Default for HoughConfig {
@@ -43,6 +59,8 @@ impl Default for HoughConfig {
             // A thigh tapering from 0.14 H to 0.08 H over its 0.245 H length has edges 14 deg apart.
             max_pair_theta_bins: 16,
             band_margin_px: 3.0,
+            inner_edge_ratio: 0.4,
+            edge_cluster_px: 2.0,
         }
     }
 }
@@ -58,6 +76,9 @@ pub struct Segment {
     pub min_width: f64,
     /// Largest plausible width, pixels (wide trousers and skirts reach several times the bare leg).
     pub max_width: f64,
+    /// Bend of the joint at `a` and at `b` (the angle between this segment and the next, 0 for a straight
+    /// joint or none), degrees: the band stops short of a bent joint (see [`measure_segment`]).
+    pub bend_deg: [f64; 2],
 }
 
 /// The two edges of a segment found in one frame.
@@ -105,8 +126,18 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
     let mut acc = vec![0.0f64; n_theta * n_rho];
 
     // Pixels of the band: within the segment's length (trimmed at both ends, where the other segment and the
-    // joint bulge confuse the edges) and within `half_band` of the axis.
-    let trim = 0.12 * len;
+    // joint bulge confuse the edges) and within `half_band` of the axis. At a joint bent by `b` the inner
+    // edges of the two segments meet `w/2 tan(b/2)` before the joint, and beyond that the band would take
+    // the next segment's edge, leaning away from this one's (a thigh read at a knee bent 55 deg came out
+    // 10-15 % too wide): the trim covers that for the widest width searched.
+    let trim_at = |bend_deg: f64| {
+        let bend = bend_deg.abs().min(MAX_TRIMMED_BEND_DEG).to_radians();
+        (END_TRIM * len).max(0.5 * seg.max_width * (0.5 * bend).tan() + cfg.band_margin_px)
+    };
+    let (trim_a, trim_b) = (trim_at(seg.bend_deg[0]), trim_at(seg.bend_deg[1]));
+    if trim_a + trim_b > (1.0 - MIN_BAND_FRACTION) * len {
+        return None;
+    }
     let corners = [
         seg.a + n * half_band,
         seg.a - n * half_band,
@@ -150,7 +181,7 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
             }
             let d = DVec2::new(x as f64, y as f64) - seg.a;
             let along = d.dot(u);
-            if along < trim || along > len - trim || d.dot(n).abs() > half_band {
+            if along < trim_a || along > len - trim_b || d.dot(n).abs() > half_band {
                 continue;
             }
             let p = DVec2::new(x as f64, y as f64) - centre;
@@ -185,39 +216,78 @@ pub fn measure_segment(edges: &Plane<f32>, seg: &Segment, cfg: &HoughConfig) -> 
         })
         .collect();
     let (min_w, max_w) = (seg.min_width, seg.max_width);
+    // Where a line crosses the perpendicular to the axis at fraction s of the segment.
+    let cross = |s: f64, rho: f64, nk: DVec2| {
+        let c = u * ((s - 0.5) * len);
+        (rho - c.dot(nk)) / n.dot(nk)
+    };
+    let pair = |(k1, r1, v1): (usize, f64, f64), (k2, r2, v2): (usize, f64, f64)| {
+        let width_at = |s: f64| cross(s, r2, normals[k2].1) - cross(s, r1, normals[k1].1);
+        let width = width_at(0.5);
+        let strength = v1.min(v2);
+        let centre = 0.5 * (cross(0.5, r2, normals[k2].1) + cross(0.5, r1, normals[k1].1));
+        let ok = k1.abs_diff(k2) <= cfg.max_pair_theta_bins
+            && width >= min_w
+            && width <= max_w
+            && strength > 0.0
+            && centre.abs() <= cfg.max_centre_offset_ratio * width;
+        ok.then(|| LinePair {
+            width,
+            width_a: width_at(0.0),
+            width_b: width_at(1.0),
+            theta_offset_deg: 0.5 * (normals[k1].0 + normals[k2].0).to_degrees(),
+            centre_offset_px: centre,
+            strength,
+        })
+    };
+    // The leg's own edges first: on each side the innermost line of those nearly as strong as the side's
+    // strongest. Where the other leg overlaps this one partly, its outer edge runs beside this leg's edge,
+    // often stronger (against the background rather than against the other leg), and a pair with it reads
+    // the two legs' union (a thigh 15-25 % too wide at the knee on the synthetic walker's wide trousers).
+    let side_max = [0, 1].map(|side| side_peaks.iter().map(|p| p[side].1).fold(0.0, f64::max));
+    let inner = [0, 1].map(|side| {
+        let mut lines: Vec<(usize, f64, f64, f64)> = Vec::new();
+        for k in 0..n_theta {
+            let row = &acc[k * n_rho..(k + 1) * n_rho];
+            for i in 1..n_rho - 1 {
+                let (r, v) = (rho_of(i), row[i]);
+                if usize::from(r > 0.0) == side
+                    && v >= cfg.inner_edge_ratio * side_max[side]
+                    && v >= row[i - 1]
+                    && v >= row[i + 1]
+                {
+                    lines.push((k, r, v, cross(0.5, r, normals[k].1).abs()));
+                }
+            }
+        }
+        let nearest = lines.iter().map(|l| l.3).fold(f64::MAX, f64::min);
+        // The strongest of the lines at the innermost one's place (the same edge votes in several theta bins).
+        lines
+            .into_iter()
+            .filter(|l| l.3 <= nearest + cfg.edge_cluster_px)
+            .fold(None, |b: Option<(usize, f64, f64, f64)>, l| {
+                if b.is_none_or(|b| l.2 > b.2) {
+                    Some(l)
+                } else {
+                    b
+                }
+            })
+            .map(|(k, r, v, _)| (k, r, v))
+    });
+    if let [Some(a), Some(b)] = inner {
+        if let Some(p) = pair(a, b) {
+            return Some(p);
+        }
+    }
+    // Otherwise the strongest compatible pair of each theta's strongest lines.
     let mut best: Option<LinePair> = None;
     for (k1, p1) in side_peaks.iter().enumerate() {
         for (k2, p2) in side_peaks.iter().enumerate() {
-            if k1.abs_diff(k2) > cfg.max_pair_theta_bins {
-                continue;
-            }
             let (neg, pos) = (p1[0], p2[1]);
-            // Where each line crosses the perpendicular to the axis at fraction s of the segment.
-            let cross = |s: f64, rho: f64, nk: DVec2| {
-                let c = u * ((s - 0.5) * len);
-                (rho - c.dot(nk)) / n.dot(nk)
-            };
-            let width_at = |s: f64| cross(s, pos.0, normals[k2].1) - cross(s, neg.0, normals[k1].1);
-            let width = width_at(0.5);
-            let strength = neg.1.min(pos.1);
-            let centre =
-                0.5 * (cross(0.5, pos.0, normals[k2].1) + cross(0.5, neg.0, normals[k1].1));
-            if width < min_w
-                || width > max_w
-                || strength <= 0.0
-                || centre.abs() > cfg.max_centre_offset_ratio * width
-            {
-                continue;
-            }
-            if best.is_none_or(|b| strength > b.strength) {
-                best = Some(LinePair {
-                    width,
-                    width_a: width_at(0.0),
-                    width_b: width_at(1.0),
-                    theta_offset_deg: 0.5 * (normals[k1].0 + normals[k2].0).to_degrees(),
-                    centre_offset_px: centre,
-                    strength,
-                });
+            if let Some(p) = pair((k1, neg.0, neg.1), (k2, pos.0, pos.1)) {
+                if best.is_none_or(|b| p.strength > b.strength) {
+                    best = Some(p);
+                }
             }
         }
     }
@@ -282,6 +352,7 @@ mod tests {
             b,
             min_width: 10.0,
             max_width: 60.0,
+            bend_deg: [0.0; 2],
         };
         let pair = measure_segment(&p, &seg, &HoughConfig::default()).unwrap();
         assert!((pair.width_a - wa).abs() < 2.5, "{pair:?}");
@@ -303,6 +374,7 @@ mod tests {
                 b: bm + DVec2::new(3.0, 0.0),
                 min_width: 15.0,
                 max_width: 51.0,
+                bend_deg: [0.0; 2],
             };
             let pair = measure_segment(&edges, &seg, &HoughConfig::default()).unwrap();
             assert!((pair.width - width).abs() < 1.5, "{tilt} {width}: {pair:?}");
@@ -315,6 +387,52 @@ mod tests {
     }
 
     #[test]
+    fn pairs_the_legs_own_edges_before_a_stronger_edge_beside_it() {
+        let (a, b) = (DVec2::new(100.0, 20.0), DVec2::new(100.0, 170.0));
+        let mut edges = bar_edges(a, b, 30.0, false);
+        // The other leg's outer edge 12 px beyond this leg's back edge, twice as strong.
+        for y in 20..=170 {
+            edges.row_mut(y)[73] = 2.0;
+        }
+        let seg = Segment {
+            a,
+            b,
+            min_width: 10.0,
+            max_width: 60.0,
+            bend_deg: [0.0; 2],
+        };
+        let pair = measure_segment(&edges, &seg, &HoughConfig::default()).unwrap();
+        assert!((pair.width - 30.0).abs() < 1.5, "{pair:?}");
+        // Without the leg's own back edge, the other leg's edge is all there is.
+        let mut lone = Plane::new(200, 200);
+        for y in 20..=170 {
+            lone.row_mut(y)[115] = 1.0;
+            lone.row_mut(y)[73] = 2.0;
+        }
+        let pair = measure_segment(&lone, &seg, &HoughConfig::default()).unwrap();
+        assert!((pair.width - 42.0).abs() < 1.5, "{pair:?}");
+    }
+
+    #[test]
+    fn a_bent_joint_shortens_the_band_and_a_band_too_short_reads_nothing() {
+        let (a, b) = (DVec2::new(100.0, 20.0), DVec2::new(100.0, 60.0));
+        let edges = bar_edges(a, b, 20.0, false);
+        let seg = |bend| Segment {
+            a,
+            b,
+            min_width: 10.0,
+            max_width: 60.0,
+            bend_deg: [0.0, bend],
+        };
+        let cfg = HoughConfig::default();
+        assert!(measure_segment(&edges, &seg(0.0), &cfg).is_some());
+        // A 60 deg bend trims 0.5 * 60 * tan(30 deg) + 3 = 20 px of the 40 px segment: still read.
+        assert!(measure_segment(&edges, &seg(60.0), &cfg).is_some());
+        // At 70 deg the trims leave less than 30 % of the length.
+        assert!(measure_segment(&edges, &seg(70.0), &cfg).is_none());
+    }
+
+    #[test]
     fn no_edges_no_width_and_eq4_weights_by_strength() {
         let edges = Plane::new(50, 50);
         let seg = Segment {
@@ -322,6 +440,7 @@ mod tests {
             b: DVec2::new(25.0, 45.0),
             min_width: 5.0,
             max_width: 17.0,
+            bend_deg: [0.0; 2],
         };
         assert!(measure_segment(&edges, &seg, &HoughConfig::default()).is_none());
         let p = |width, strength| LinePair {

@@ -66,6 +66,17 @@ pub const MIN_LEG_WIDTH: f64 = 0.02;
 pub const MAX_LEG_WIDTH: f64 = 0.2;
 /// Widths within this fraction of the median width of a level are the inliers Eq. 4 averages.
 pub const WIDTH_INLIER: f64 = 0.3;
+/// Pairs weaker than this fraction of the strongest pair of their level are left out of Eq. 4: where one
+/// edge of a leg is not seen (dark trousers against the other leg, the two legs overlapping) the best pair
+/// is a faint texture line or shading boundary, a tenth as strong as a pair of real leg edges or less;
+/// enough such frames would otherwise carry the median (wide dark trousers on a plain background measured
+/// 50-70 % too narrow).
+pub const WEAK_PAIR: f64 = 0.3;
+/// Where the hip's Hough band starts along the thigh, fraction of the thigh from the hip: above it the
+/// buttocks (about 0.09 H below the hip joint, 37 % of the 0.245 H thigh) and the other leg's top form the
+/// back of the silhouette, and a line fitted there leans out and reads the hip too wide (+5-10 % on the
+/// synthetic walker); the width at the hip is extrapolated from the thigh's edges below.
+pub const HIP_BAND_START: f64 = 0.35;
 
 /// Why the model could not be fitted.
 #[derive(Debug, Error)]
@@ -201,29 +212,44 @@ fn hough_widths(
                         DVec2::from_array(j.knee) - o,
                         DVec2::from_array(j.ankle) - o,
                     );
-                    let seg = |a: DVec2, b: DVec2| Segment {
+                    let seg = |a: DVec2, b: DVec2, bend_deg: [f64; 2]| Segment {
                         a,
                         b,
                         min_width: MIN_LEG_WIDTH * h,
                         max_width: MAX_LEG_WIDTH * h,
+                        bend_deg,
                     };
-                    // Each end's width where the pair of edge lines crosses the segment's end: the hip from
-                    // the whole thigh (its top half runs into the buttocks and the other leg), the knee from
-                    // the lower half of the thigh (a thigh narrows faster near the knee), knee and ankle
-                    // from the whole shank. Measured on the synthetic walker, these choices give the
-                    // smallest width errors of the whole-segment and half-segment readings.
+                    // Each level's width where the pair of edge lines crosses the joint: the hip from the
+                    // thigh below the buttocks (`HIP_BAND_START`), extrapolated up to the hip joint, the
+                    // knee (upper) from the lower half of the thigh, knee (lower) and ankle from the whole
+                    // shank. The bands stop short of the bent knee (`Segment::bend_deg`).
+                    let low_thigh = hip + (knee - hip) * HIP_BAND_START;
+                    let thigh = measure_segment(
+                        &ev.plane,
+                        &seg(low_thigh, knee, [0.0, pose.knee_deg]),
+                        cfg,
+                    );
                     let mid_thigh = (hip + knee) * 0.5;
-                    let at = |a: DVec2, b: DVec2, end_b: bool| {
-                        measure_segment(&ev.plane, &seg(a, b), cfg).map(|p| LinePair {
-                            width: if end_b { p.width_b } else { p.width_a },
+                    let lower_thigh = measure_segment(
+                        &ev.plane,
+                        &seg(mid_thigh, knee, [0.0, pose.knee_deg]),
+                        cfg,
+                    );
+                    let shank =
+                        measure_segment(&ev.plane, &seg(knee, ankle, [pose.knee_deg, 0.0]), cfg);
+                    // The pair's width at fraction `s` of the measured segment (linear in `s`, since both
+                    // edges are lines; `s` < 0 extrapolates beyond `a`).
+                    let at = |p: Option<LinePair>, s: f64| {
+                        p.map(|p| LinePair {
+                            width: p.width_a + s * (p.width_b - p.width_a),
                             ..p
                         })
                     };
                     [
-                        at(hip, knee, false),
-                        at(mid_thigh, knee, true),
-                        at(knee, ankle, false),
-                        at(knee, ankle, true),
+                        at(thigh, -HIP_BAND_START / (1.0 - HIP_BAND_START)),
+                        at(lower_thigh, 1.0),
+                        at(shank, 0.0),
+                        at(shank, 1.0),
                     ]
                 })
         })
@@ -233,6 +259,8 @@ fn hough_widths(
     let fallback = [prior.hip, prior.knee_upper, prior.knee_lower, prior.ankle];
     for level in 0..4 {
         let mut pairs: Vec<LinePair> = per_frame.iter().filter_map(|f| f[level]).collect();
+        let strongest = pairs.iter().map(|p| p.strength).fold(0.0, f64::max);
+        pairs.retain(|p| p.strength >= WEAK_PAIR * strongest);
         // Eq. 4 over the frames that agree: drop widths far from the median (another leg's edge paired in,
         // a frame where the legs overlap), then the strength-weighted mean.
         let mut ws: Vec<f64> = pairs.iter().map(|p| p.width).collect();
