@@ -51,9 +51,10 @@ pub struct PreprocessConfig {
     /// (1 px) plus 1 px, so the edges on both sides of the walker's outline are kept. A property of the edge
     /// operator, not of the walker's size, so it is in pixels.
     pub dilate_px: usize,
-    /// The median takes every `background_sample`-th frame of its window (default 2: at 25 fps a ±1 s
-    /// window still holds 26 frames, and the histogram work halves; the synthetic and real-footage accuracy
-    /// tests measured no loss). 1 takes every frame.
+    /// The median takes every `background_sample`-th frame of its window (default 1: every frame). 2 halves
+    /// the histogram work (at 25 fps a ±1 s window still holds 26 frames); measured on the 20 synthetic
+    /// seeds the final capture stays within 0.05 deg, but the rigid model's knee on the cluttered seed with a
+    /// second walker worsens from 10.8 to 13.7 deg RMS, so the default keeps every frame.
     pub background_sample: usize,
 }
 
@@ -64,7 +65,7 @@ impl Default for PreprocessConfig {
             background_step_s: 0.2,
             foreground_threshold: 20,
             dilate_px: 2,
-            background_sample: 2,
+            background_sample: 1,
         }
     }
 }
