@@ -211,8 +211,9 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
     let breaks: Vec<bool> = (0..input.frames.len())
         .map(|k| k == 0 || input.frames[k].index != input.frames[k - 1].index + 1)
         .collect();
-    let mut out = input.frames.to_vec();
-    for leg in [Leg::Left, Leg::Right] {
+    // The legs are tracked independently: side by side.
+    let track_leg = |leg: Leg| {
+        let mut out = input.frames.to_vec();
         let far = leg != input.near;
         // Thigh and knee.
         let states = StateGrid {
@@ -329,6 +330,11 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                 dir,
             );
         }
+        out
+    };
+    let (mut out, right) = rayon::join(|| track_leg(Leg::Left), || track_leg(Leg::Right));
+    for (o, r) in out.iter_mut().zip(right) {
+        o.right = r.right;
     }
     out
 }
