@@ -104,7 +104,7 @@ pub enum ExportError {
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
     move |source| ExportError::Io {
         path: path.display().to_string(),
-        source,
+        source: crate::output::explain_write_error(source),
     }
 }
 

@@ -28,11 +28,51 @@ pub enum OutputError {
     },
 }
 
+/// Adds to a failed write's OS message what it means for the user (disk full, not writable), keeping its
+/// kind for callers that look at it. Other errors are returned as they are.
+pub fn explain_write_error(source: std::io::Error) -> std::io::Error {
+    use std::io::ErrorKind;
+    let hint = match source.kind() {
+        ErrorKind::StorageFull | ErrorKind::FileTooLarge => {
+            Some("the disk is full or a file-size limit was reached; earlier results are kept")
+        }
+        ErrorKind::PermissionDenied | ErrorKind::ReadOnlyFilesystem => {
+            Some("the folder is not writable; choose another output")
+        }
+        _ => None,
+    };
+    match hint {
+        Some(h) => std::io::Error::new(source.kind(), format!("{source} ({h})")),
+        None => source,
+    }
+}
+
 fn write_error(path: &Path, source: std::io::Error) -> OutputError {
     OutputError::Write {
         path: path.display().to_string(),
-        source,
+        source: explain_write_error(source),
     }
+}
+
+/// Fails when `dir` exists but is not a folder (the OS would only say "File exists").
+fn check_is_folder(dir: &Path) -> Result<(), OutputError> {
+    let mut d = Some(dir);
+    while let Some(p) = d {
+        if p.exists() {
+            if p.is_dir() {
+                return Ok(());
+            }
+            return Err(write_error(
+                p,
+                std::io::Error::new(
+                    std::io::ErrorKind::NotADirectory,
+                    "it is a file, not a folder; results need a folder here",
+                ),
+            ));
+        }
+        d = p.parent();
+    }
+    Ok(())
 }
 
 /// Whether existing outputs may be replaced.
@@ -65,6 +105,42 @@ pub fn prepare_dir(dir: &Path, overwrite: Overwrite) -> Result<(), OutputError> 
     std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))
 }
 
+/// Whether process `pid` may still be running. Linux answers through `/proc`; where there is no `/proc`,
+/// every process is assumed alive, so staging that a live run may own is never removed.
+fn process_may_be_running(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.join("self").exists() || proc.join(pid.to_string()).exists()
+}
+
+/// The staging entries of `dir` named `{prefix}{pid}{suffix}` whose gaitcap process is gone (killed, or
+/// interrupted by Ctrl-C before it could clean up). The current process's own entries are not stale.
+fn stale_entries(dir: &Path, prefix: &str, suffix: &str) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(Result::ok)
+        .filter(|e| {
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            name.strip_prefix(prefix)
+                .and_then(|rest| rest.strip_suffix(suffix))
+                .and_then(|pid| pid.parse::<u32>().ok())
+                .is_some_and(|pid| pid != std::process::id() && !process_may_be_running(pid))
+        })
+        .map(|e| e.path())
+        .collect()
+}
+
+/// Removes a file or folder, ignoring errors (it is stale staging, not results).
+fn remove_quietly(path: &Path) {
+    let _ = if path.is_dir() {
+        std::fs::remove_dir_all(path)
+    } else {
+        std::fs::remove_file(path)
+    };
+}
+
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
@@ -83,6 +159,17 @@ where
     F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
 {
     let tmp = temp_path(path);
+    if let (Some(dir), Some(name)) = (path.parent(), path.file_name()) {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let prefix = format!(".{}.", name.to_string_lossy());
+        stale_entries(dir, &prefix, ".tmp")
+            .iter()
+            .for_each(|p| remove_quietly(p));
+    }
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut w = std::io::BufWriter::new(file);
@@ -124,6 +211,27 @@ impl StagedDir {
     /// [`OutputError::Exists`] if `target` holds results and `overwrite` is [`Overwrite::Refuse`]; a write
     /// error if the staging folder cannot be made.
     pub fn new(target: &Path, overwrite: Overwrite) -> Result<Self, OutputError> {
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        // Staging left by a killed run: a stale `.old` holds the previous results if the kill came between
+        // the two renames of `commit`, so it is put back when the target is missing.
+        let prefix = format!(".{name}.");
+        for old in stale_entries(&parent, &prefix, ".old") {
+            if target.exists() {
+                remove_quietly(&old);
+            } else {
+                std::fs::rename(&old, target).map_err(|e| write_error(target, e))?;
+            }
+        }
+        stale_entries(&parent, &prefix, ".partial")
+            .iter()
+            .for_each(|p| remove_quietly(p));
         if target.exists() {
             let non_empty = !target.is_dir()
                 || std::fs::read_dir(target)
@@ -136,15 +244,8 @@ impl StagedDir {
                 });
             }
         }
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        check_is_folder(&parent)?;
         std::fs::create_dir_all(&parent).map_err(|e| write_error(&parent, e))?;
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out".into());
         let staging = parent.join(format!(".{name}.{}.partial", std::process::id()));
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| write_error(&staging, e))?;
@@ -184,11 +285,7 @@ impl StagedDir {
                 let _ = std::fs::rename(&old, &target);
                 return Err(write_error(&target, e));
             }
-            let _ = if old.is_dir() {
-                std::fs::remove_dir_all(&old)
-            } else {
-                std::fs::remove_file(&old)
-            };
+            remove_quietly(&old);
         } else {
             std::fs::rename(&self.staging, &target).map_err(|e| write_error(&target, e))?;
         }
@@ -270,7 +367,11 @@ impl StagedFiles {
     /// # Errors
     /// If `dir` or the staging folder cannot be created.
     pub fn new(dir: &Path, overwrite: Overwrite) -> Result<Self, OutputError> {
+        check_is_folder(dir)?;
         std::fs::create_dir_all(dir).map_err(|e| write_error(dir, e))?;
+        stale_entries(dir, ".gaitcap-staging.", "")
+            .iter()
+            .for_each(|p| remove_quietly(p));
         let staging = dir.join(format!(".gaitcap-staging.{}", std::process::id()));
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| write_error(&staging, e))?;
@@ -337,6 +438,57 @@ impl Drop for StagedFiles {
 #[cfg(test)]
 mod staged_files_tests {
     use super::*;
+
+    /// A process id that is not running: a child that has exited and been reaped.
+    fn dead_pid() -> u32 {
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let pid = child.id();
+        child.wait().unwrap();
+        assert!(!process_may_be_running(pid) || !Path::new("/proc/self").exists());
+        pid
+    }
+
+    #[test]
+    fn staging_of_killed_runs_is_cleaned_and_an_interrupted_swap_is_undone() {
+        if !Path::new("/proc/self").exists() {
+            eprintln!("no /proc: stale staging is kept by design; nothing to check");
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let dead = dead_pid();
+        let out = dir.path().join("out");
+        // A killed run's staging, a killed run's temp file, and a live one that must stay.
+        std::fs::create_dir(dir.path().join(format!(".out.{dead}.partial"))).unwrap();
+        std::fs::write(dir.path().join(format!(".a.json.{dead}.tmp")), b"half").unwrap();
+        let foreign_live = dir.path().join(".out.1.partial");
+        std::fs::create_dir(&foreign_live).unwrap();
+        // Killed between the renames of commit: the old results wait in `.old`, the target is gone.
+        let old = dir.path().join(format!(".out.{dead}.old"));
+        std::fs::create_dir(&old).unwrap();
+        std::fs::write(old.join("capture.json"), b"previous").unwrap();
+        let s = StagedDir::new(&out, Overwrite::Refuse);
+        assert!(
+            matches!(s, Err(OutputError::Exists { .. })),
+            "restored results are refused like any others: {s:?}"
+        );
+        assert_eq!(
+            std::fs::read(out.join("capture.json")).unwrap(),
+            b"previous"
+        );
+        assert!(!old.exists() && !dir.path().join(format!(".out.{dead}.partial")).exists());
+        assert!(foreign_live.exists(), "pid 1 is alive: its staging stays");
+        write_bytes_atomic(&dir.path().join("a.json"), b"new").unwrap();
+        assert!(!dir.path().join(format!(".a.json.{dead}.tmp")).exists());
+        let d = dir.path().join("d");
+        std::fs::create_dir(&d).unwrap();
+        std::fs::create_dir(d.join(format!(".gaitcap-staging.{dead}"))).unwrap();
+        drop(StagedFiles::new(&d, Overwrite::Refuse).unwrap());
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            0,
+            "stale staging removed"
+        );
+    }
 
     #[test]
     fn files_land_beside_others_and_are_not_overwritten_unless_forced() {

@@ -303,6 +303,33 @@ fn px(v: DVec2) -> [f64; 2] {
     [v.x, v.y]
 }
 
+/// Warnings for walker-shaped motions that passed the same test as the captured walker but were not
+/// captured (a second person in view): the capture follows one walker, and the user should know which.
+fn other_walkers(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<String> {
+    let chosen = global.quality.candidates.iter().find(|c| c.chosen);
+    global
+        .quality
+        .candidates
+        .iter()
+        .filter(|c| {
+            !c.chosen
+                && c.status == global::CandidateStatus::Scored
+                && c.plausible_speed
+                && c.template_ncc >= cfg.min_template_ncc
+        })
+        .map(|c| {
+            format!(
+                "a second walker-shaped motion at {:.2} px/frame (shape-template correlation {:.2}) was not captured; \
+                 the capture follows the one at {:.2} px/frame (correlation {:.2})",
+                c.velocity_px_per_frame,
+                c.template_ncc,
+                chosen.map_or(global.velocity_px_per_frame, |w| w.velocity_px_per_frame),
+                chosen.map_or(f64::NAN, |w| w.template_ncc),
+            )
+        })
+        .collect()
+}
+
 /// Builds the capture file: final angles, joints by forward kinematics of those angles (so an export of
 /// them reprojects exactly onto these joints), contours, confidence, subject and gait parameters.
 #[allow(clippy::too_many_arguments)]
@@ -371,7 +398,8 @@ fn assemble(
     let mpp = cfg.height_m / h;
     let speed = global.velocity_px_per_frame.abs() * fps * mpp;
     let period_s = period_frames / fps;
-    let warnings: Vec<String> = global.warnings.iter().map(ToString::to_string).collect();
+    let mut warnings: Vec<String> = global.warnings.iter().map(ToString::to_string).collect();
+    warnings.extend(other_walkers(global, &cfg.global));
     Capture {
         format: CAPTURE_FORMAT.into(),
         version: CAPTURE_VERSION,

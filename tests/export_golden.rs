@@ -178,7 +178,7 @@ fn export_command_refuses_to_overwrite_without_force() {
     );
     let before = std::fs::read(out.join("walk.bvh")).unwrap();
     let second = run(&["--format", "bvh", "--in-place"]);
-    assert_eq!(second.status.code(), Some(1));
+    assert_eq!(second.status.code(), Some(5), "exit code 5: output exists");
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(
         err.contains("already exists") && err.contains("--force"),
@@ -211,6 +211,6 @@ fn export_command_refuses_to_overwrite_without_force() {
     v["version"] = 9.into();
     std::fs::write(&cap, v.to_string()).unwrap();
     let newer = run(&["--force"]);
-    assert_eq!(newer.status.code(), Some(1));
+    assert_eq!(newer.status.code(), Some(3), "exit code 3: bad input");
     assert!(String::from_utf8_lossy(&newer.stderr).contains("version 9"));
 }

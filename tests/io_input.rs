@@ -25,7 +25,11 @@ fn write_png(path: &Path, w: u32, h: u32, k: u8) {
 
 fn assert_fails(out: &Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "exit code; stderr: {err}");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "exit code 3 (bad input); stderr: {err}"
+    );
     assert!(err.starts_with("error: "), "stderr: {err}");
     for n in needles {
         assert!(err.contains(n), "`{n}` not in: {err}");

@@ -122,7 +122,7 @@ fn capture_writes_a_self_contained_report_and_report_rebuilds_it() {
         .arg(&path)
         .output()
         .unwrap();
-    assert_eq!(refused.status.code(), Some(1));
+    assert_eq!(refused.status.code(), Some(5), "exit code 5: output exists");
     assert!(
         String::from_utf8_lossy(&refused.stderr).contains("--force"),
         "{}",
@@ -169,7 +169,7 @@ fn report_refuses_frames_of_another_size() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(out.status.code(), Some(3), "exit code 3 (bad input): {err}");
     assert!(err.contains("frames are 480x384"), "{err}");
     assert!(!tmp.path().join("r.html").exists());
 }

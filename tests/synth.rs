@@ -49,7 +49,7 @@ fn writes_frames_masks_and_truth_and_refuses_to_overwrite() {
     assert_eq!(gray.into_raw(), lib.gray[3].as_slice());
 
     let again = synth(&[&["-o", o][..], &common[..]].concat());
-    assert_eq!(again.status.code(), Some(1));
+    assert_eq!(again.status.code(), Some(5), "exit code 5: output exists");
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     let forced = synth(&[&["-o", o, "--force", "--format", "jpg"][..], &common[..]].concat());
     assert!(forced.status.success());

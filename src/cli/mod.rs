@@ -1,8 +1,10 @@
 //! The command line: parses arguments, wires the stages together, shows progress and writes files.
 //!
-//! Exit codes: 0 success, 1 the work failed (bad input, no walker found, a write error), 2 bad usage.
+//! Exit codes: 0 success, 1 other failures, 2 bad usage, 3 bad input, 4 no walker, 5 output cannot be written
+//! (see [`exit`]).
 
 mod commands;
+pub mod exit;
 
 use std::ffi::OsString;
 use std::process::ExitCode;
@@ -53,7 +55,7 @@ where
         Err(e) => {
             let _ = e.print();
             return if e.use_stderr() {
-                ExitCode::from(2)
+                exit::Failure::Usage.into()
             } else {
                 ExitCode::SUCCESS
             };
@@ -74,7 +76,7 @@ where
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{}", render_error(&e));
-            ExitCode::from(1)
+            exit::classify(&e).into()
         }
     }
 }

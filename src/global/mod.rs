@@ -408,7 +408,7 @@ pub enum GlobalError {
         min_energy: u64,
     },
     /// Motion, but nothing that looks like a walker.
-    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame), below {min_ncc:.2} or at an implausible speed for its size")]
+    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame), below {min_ncc:.2} or at an implausible speed for its size\n\nhint: gaitcap captures a person walking across a side-on view; a person walking towards or away from the camera, or a moving object that is not a person, is not captured")]
     NoWalker {
         /// Candidates examined.
         candidates: usize,

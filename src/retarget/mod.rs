@@ -1278,7 +1278,7 @@ pub fn write_output(
         let path = path.to_path_buf();
         move |source| RetargetError::Io {
             path: path.clone(),
-            source,
+            source: crate::output::explain_write_error(source),
         }
     };
     match format {
