@@ -33,7 +33,7 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-pub use read::{read, GltfImport, MeshInfo};
+pub use read::{from_slice, read, GltfImport, MeshInfo};
 pub use rewrite::rewrite_animation;
 pub use write::write;
 

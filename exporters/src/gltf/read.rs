@@ -59,8 +59,16 @@ pub fn read(path: impl AsRef<Path>) -> Result<GltfImport, GltfError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Document(e.to_string()))?;
+    from_slice(&bytes, path)
+}
+
+/// Reads the bytes of a `.gltf` or `.glb` file as [`read`] does; `path` is where the file lives, for
+/// external buffers (resolved beside it). Never panics on malformed input.
+///
+/// # Errors
+/// As [`read`].
+pub fn from_slice(bytes: &[u8], path: &Path) -> Result<GltfImport, GltfError> {
+    let gltf::Gltf { document, blob } = parse_document(bytes)?;
     let buffers = load_buffers(&document, blob, path)?;
     let skin = document.skins().next().ok_or_else(|| {
         GltfError::Import("the file has no skin; export the armature with its skin".into())
@@ -575,6 +583,57 @@ pub(super) fn load_buffers(
         out.push(data);
     }
     Ok(out)
+}
+
+/// Parses and validates a glTF or GLB document without panicking on malformed input.
+///
+/// The `gltf` crate (1.4.1) panics on some invalid files: its validator indexes `accessors` with a mesh's
+/// `POSITION` index unchecked, and it never looks at animation channel targets, so `Target::node` and
+/// `Target::property` panic later. Those are checked here first; the crate's own validation follows.
+/// Found by `tests/fuzz_readers.rs`; the inputs are kept in `tests/fuzz_regressions/gltf/`.
+///
+/// # Errors
+/// [`GltfError::Document`] naming the first problem.
+pub(super) fn parse_document(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
+    let bad = |e: String| GltfError::Document(e);
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| bad(e.to_string()))?;
+    let json = document.into_json();
+    let accessors = json.accessors.len();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &primitive.attributes {
+                if index.value() >= accessors {
+                    return Err(bad(format!(
+                        "meshes[{m}].primitives[{p}].attributes.{semantic:?}: accessor {} does not exist ({accessors} accessors)",
+                        index.value()
+                    )));
+                }
+            }
+        }
+    }
+    let nodes = json.nodes.len();
+    for (a, animation) in json.animations.iter().enumerate() {
+        for (c, channel) in animation.channels.iter().enumerate() {
+            let at = format!("animations[{a}].channels[{c}].target");
+            let node = channel.target.node.value();
+            if node >= nodes {
+                return Err(bad(format!(
+                    "{at}.node: node {node} does not exist ({nodes} nodes)"
+                )));
+            }
+            if matches!(
+                channel.target.path,
+                gltf::json::validation::Checked::Invalid
+            ) {
+                return Err(bad(format!(
+                    "{at}.path: not one of translation, rotation, scale, weights"
+                )));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json).map_err(|e| bad(e.to_string()))?;
+    Ok(gltf::Gltf { document, blob })
 }
 
 /// The parent of every node; errors on a node with two parents or a cycle.

@@ -9,7 +9,7 @@ use gltf_json as json;
 use json::validation::USize64;
 use json::Index;
 
-use super::read::{load_buffers, node_matrix, node_name, node_parents};
+use super::read::{load_buffers, node_matrix, node_name, node_parents, parse_document};
 use super::write::{
     animation_extras, bin_name_for, quat_array, save, to_extras, to_quat, Builder, Channels,
 };
@@ -47,8 +47,7 @@ pub fn rewrite_animation(
         path: source.to_path_buf(),
         source: e,
     })?;
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Document(e.to_string()))?;
+    let gltf::Gltf { document, blob } = parse_document(&bytes)?;
     let buffers = load_buffers(&document, blob, source)?;
     let parent_of = node_parents(&document)?;
     let skin = document.skins().next().ok_or_else(|| {
