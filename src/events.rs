@@ -37,11 +37,13 @@ fn extrema(first: usize, signal: &[f64], maxima: bool, min_gap: f64) -> Vec<f64>
         .iter()
         .map(|v| if maxima { *v } else { -*v })
         .collect();
+    // `min_gap` comes from the capture file (its gait period), so it may be hostile: a huge or non-finite
+    // value saturates the window to the whole run instead of overflowing (found by tests/fuzz_readers.rs).
     let half = (min_gap / 2.0).floor().max(1.0) as usize;
     let mut out: Vec<(f64, f64)> = Vec::new();
     for i in 1..s.len().saturating_sub(1) {
         let lo = i.saturating_sub(half);
-        let hi = (i + half).min(s.len() - 1);
+        let hi = i.saturating_add(half).min(s.len() - 1);
         let window_max = s[lo..=hi].iter().copied().fold(f64::MIN, f64::max);
         // A strict local maximum, the largest in its window (clipped to the run), at least two frames from
         // either end of the run so that a run cut on a slope does not make an extremum.

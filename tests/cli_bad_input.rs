@@ -4,11 +4,14 @@
 //!
 //! `cargo test --test cli_bad_input -- --nocapture` prints the table of cases, codes and messages.
 
-use std::collections::BTreeMap;
+mod common;
+
 use std::ffi::{OsStr, OsString};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
+
+use common::snapshot;
 
 /// Exit codes of `src/cli/exit.rs`.
 const BAD_INPUT: i32 = 3;
@@ -76,29 +79,6 @@ fn small_frames(dir: &Path) -> PathBuf {
         write_png(&dir.join(format!("{k}.png")), 16, 16, k);
     }
     dir.to_path_buf()
-}
-
-/// Every file under `dir` with its bytes (empty when `dir` does not exist).
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(
-                    p.strip_prefix(dir).unwrap().into(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    out
 }
 
 /// Hidden staging or temporary entries left in `dir` (there must be none after any run).

@@ -4,9 +4,12 @@
 //! out). Regenerate the golden files after an intended change of output with
 //! `REGENERATE=1 cargo test --test export_golden`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::files;
 use gaitcap::capture::Capture;
 use gaitcap::export::{write_all, ExportConfig};
 use gaitcap::exporters::{bvh, gltf};
@@ -19,23 +22,6 @@ fn golden_dir() -> PathBuf {
 
 fn fixture() -> Capture {
     normative_capture(1, 60, &[20])
-}
-
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 #[test]

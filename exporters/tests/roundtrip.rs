@@ -438,48 +438,7 @@ mod usd_tests {
     use gaitcap_exporters::usd::{self, UsdOptions};
     use gaitcap_exporters::Projection;
     use glam::{DMat4, DQuat, DVec3};
-
-    /// Every number in `text` (brackets, parentheses and commas are separators).
-    fn numbers(text: &str) -> Vec<f64> {
-        text.split(|c: char| "[](), ".contains(c))
-            .filter(|t| !t.is_empty())
-            .map(|t| t.parse().unwrap_or_else(|_| panic!("not a number: {t}")))
-            .collect()
-    }
-
-    /// `name = <value>` on one line.
-    fn attribute<'a>(usda: &'a str, name: &str) -> &'a str {
-        let line = usda
-            .lines()
-            .find(|l| l.trim_start().contains(&format!("{name} = ")))
-            .unwrap_or_else(|| panic!("no {name}"));
-        line.split_once(" = ").unwrap().1
-    }
-
-    /// The `time: values` entries of `name.timeSamples`.
-    fn samples(usda: &str, name: &str) -> Vec<(u32, Vec<f64>)> {
-        let header = format!("{name}.timeSamples = {{");
-        let mut lines = usda
-            .lines()
-            .skip_while(|l| !l.trim_end().ends_with(&header))
-            .skip(1);
-        let mut out = Vec::new();
-        for line in lines.by_ref() {
-            let line = line.trim();
-            if line == "}" {
-                break;
-            }
-            let (time, values) = line.split_once(": ").unwrap();
-            out.push((time.parse().unwrap(), numbers(values.trim_end_matches(','))));
-        }
-        assert!(!out.is_empty(), "no samples for {name}");
-        out
-    }
-
-    fn row_major(m: &[f64]) -> DMat4 {
-        // USD's row-vector rows are glam's columns.
-        DMat4::from_cols_slice(m)
-    }
+    use usda::{attribute, numbers, row_major, samples};
 
     #[test]
     fn usd_samples_reproduce_world_positions() {

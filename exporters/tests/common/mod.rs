@@ -160,3 +160,81 @@ pub fn assert_same_pose(
         );
     }
 }
+
+/// A small reader of the `.usda` text our USD writer emits: enough to read a skeleton's animation back.
+pub mod usda {
+    use gaitcap_exporters::Skeleton;
+    use glam::{DMat4, DQuat, DVec3, Vec3};
+
+    /// Every number in `text` (brackets, parentheses and commas are separators).
+    pub fn numbers(text: &str) -> Vec<f64> {
+        text.split(|c: char| "[](), ".contains(c))
+            .filter(|t| !t.is_empty())
+            .map(|t| t.parse().unwrap_or_else(|_| panic!("not a number: {t}")))
+            .collect()
+    }
+
+    /// `name = <value>` on one line.
+    pub fn attribute<'a>(usda: &'a str, name: &str) -> &'a str {
+        let line = usda
+            .lines()
+            .find(|l| l.trim_start().contains(&format!("{name} = ")))
+            .unwrap_or_else(|| panic!("no {name}"));
+        line.split_once(" = ").unwrap().1
+    }
+
+    /// The `time: values` entries of `name.timeSamples`.
+    pub fn samples(usda: &str, name: &str) -> Vec<(u32, Vec<f64>)> {
+        let header = format!("{name}.timeSamples = {{");
+        let mut lines = usda
+            .lines()
+            .skip_while(|l| !l.trim_end().ends_with(&header))
+            .skip(1);
+        let mut out = Vec::new();
+        for line in lines.by_ref() {
+            let line = line.trim();
+            if line == "}" {
+                break;
+            }
+            let (time, values) = line.split_once(": ").unwrap();
+            out.push((time.parse().unwrap(), numbers(values.trim_end_matches(','))));
+        }
+        assert!(!out.is_empty(), "no samples for {name}");
+        out
+    }
+
+    pub fn row_major(m: &[f64]) -> DMat4 {
+        // USD's row-vector rows are glam's columns.
+        DMat4::from_cols_slice(m)
+    }
+
+    /// World joint positions per time sample, composed from the `translations` and `rotations` samples
+    /// of the SkelAnimation down the skeleton's hierarchy (joints in the skeleton's order).
+    pub fn world_positions(usda: &str, skeleton: &Skeleton) -> Vec<(u32, Vec<Vec3>)> {
+        let translations = samples(usda, "float3[] translations");
+        let rotations = samples(usda, "quatf[] rotations");
+        assert_eq!(translations.len(), rotations.len());
+        translations
+            .iter()
+            .zip(&rotations)
+            .map(|((time, t), (_, q))| {
+                let mut world: Vec<DMat4> = Vec::new();
+                for (i, joint) in skeleton.joints().iter().enumerate() {
+                    // USD quaternions are written real part first.
+                    let rotation =
+                        DQuat::from_xyzw(q[4 * i + 1], q[4 * i + 2], q[4 * i + 3], q[4 * i]);
+                    let local = DMat4::from_rotation_translation(
+                        rotation.normalize(),
+                        DVec3::from_slice(&t[3 * i..3 * i + 3]),
+                    );
+                    world.push(joint.parent.map_or(local, |p| world[p] * local));
+                }
+                let positions = world
+                    .iter()
+                    .map(|w| w.w_axis.truncate().as_vec3())
+                    .collect();
+                (*time, positions)
+            })
+            .collect()
+    }
+}
