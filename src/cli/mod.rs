@@ -16,7 +16,14 @@ use clap::{Parser, Subcommand};
 /// gaitcap finds a walker in ordinary side-on video, without markers, and measures the motion of their legs
 /// (hip, knee, ankle and pelvis angles, 2-D joints and leg contours), following Wagg & Nixon (2004).
 #[derive(Debug, Parser)]
-#[command(name = "gaitcap", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "gaitcap",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    after_help = "Exit codes: 0 success, 1 other failure, 2 bad usage, 3 bad input, 4 no walker found, 5 results cannot be written"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
