@@ -1,5 +1,10 @@
-//! Helpers shared by the synthetic accuracy tests (`pipeline_synth`, `gait_model`): the scene of each seed
-//! the in-memory sequence of a render and the raw normative prior at the true phase.
+//! Helpers shared by the integration tests (a subfolder, so cargo does not build it as a test of its own):
+//! the synthetic accuracy tests' scenes, sequences and normative prior (`pipeline_synth`, `gait_model`), and
+//! file snapshots for the command-line tests. Each test uses some of them.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use gaitcap::body::WINTER;
 use gaitcap::capture::Capture;
@@ -7,7 +12,6 @@ use gaitcap::io::{Sequence, SequenceInfo};
 use gaitcap::model::body2d::LegGeometry;
 use gaitcap::model::normative::NormativeCurves;
 use gaitcap::synth::{Background, SynthConfig, Trousers, WalkDirection};
-
 /// How many seeds to run: `GAITCAP_SEEDS` if set (for a quicker look), else 20.
 pub fn seed_count() -> u64 {
     std::env::var("GAITCAP_SEEDS")
@@ -90,4 +94,36 @@ pub fn prior_capture(truth: &Capture) -> Capture {
         }
     }
     c
+}
+
+/// Every file under `dir`, relative to it, sorted (none when `dir` does not exist).
+pub fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Every file under `dir` with its bytes (empty when `dir` does not exist).
+pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    files(dir)
+        .into_iter()
+        .map(|f| {
+            let bytes = std::fs::read(dir.join(&f)).unwrap();
+            (f, bytes)
+        })
+        .collect()
 }
