@@ -294,7 +294,8 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
         cwd,
         &["capture", "x/walk", "-o", "one", "--format", "none", "-q"],
     );
-    assert_code(&again, 1);
+    // Exit 5: the results cannot be written (an existing output without --force).
+    assert_code(&again, 5);
     assert!(
         text(&again.stderr).contains("one already exists"),
         "{}",
