@@ -625,40 +625,71 @@ struct Numbers {
     other_dir: f32,
     slide_cm: f32,
     stride_err_pct: f32,
+    root_speed_mps: f32,
+    root_accel_ratio: f32,
     min_foot_mm: f32,
 }
 
+/// Largest relative difference, in percent, between the rig's stride and the source's times the root
+/// scale: per foot, the ankle's travel from one footfall to the next (the first frame of each planted phase:
+/// a capture's heel-strike event can come before the heel is down), on the rig and on our rig with the
+/// root placed from its feet.
 fn stride_error(src: &Rig, r: &retarget::Retargeted) -> f32 {
-    // Ankle positions at the heel strikes that open stance phases, in the source and on the rig.
     let mut worst = 0.0f32;
-    for side in [Side::Left, Side::Right] {
-        let firsts: Vec<usize> = r
-            .stances
-            .iter()
-            .filter(|s| s.side == side && s.first > 0)
-            .map(|s| s.first)
-            .collect();
-        // Our ankle with the slip-corrected root that was scaled onto the rig.
+    for (li, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+        // Footfalls of the stances (by gait event) where both rigs plant the foot.
+        let planted = |phases: &[retarget::Stance], s: &retarget::Stance| {
+            phases
+                .iter()
+                .find(|p| p.side == side && s.first <= p.first && p.first <= s.last)
+                .map(|p| p.first)
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for s in r.stances.iter().filter(|s| s.side == side && s.first > 0) {
+            if let (Some(x), Some(y)) = (planted(&r.source_contacts, s), planted(&r.contacts, s)) {
+                a.push(x);
+                b.push(y);
+            }
+        }
+        let name = ["foot_l", "foot_r"][li];
         let ankle_src = |f: usize| {
-            let name = if side == Side::Left {
-                "foot_l"
-            } else {
-                "foot_r"
-            };
             let p = src.skeleton.world_positions(&src.motion, f);
             p[src.skeleton.find(name).unwrap()] - p[0] + r.source_root_m[f]
         };
-        let leg = &r.legs[if side == Side::Left { 0 } else { 1 }];
-        for w in firsts.windows(2) {
-            let s = (ankle_src(w[1]) - ankle_src(w[0])).x;
-            let t = r.aligned_world(&r.motion, w[1])[leg.foot].1.x
-                - r.aligned_world(&r.motion, w[0])[leg.foot].1.x;
-            let e = (t / (r.scale * s) - 1.0).abs();
-            worst = worst.max(e);
+        let ankle_tgt = |f: usize| r.aligned_world(&r.motion, f)[r.legs[li].foot].1;
+        assert!(a.len() >= 2, "{side:?}: footfalls {a:?} {b:?}");
+        for (wa, wb) in a.windows(2).zip(b.windows(2)) {
+            let s = (ankle_src(wa[1]) - ankle_src(wa[0])).x;
+            let t = (ankle_tgt(wb[1]) - ankle_tgt(wb[0])).x;
+            worst = worst.max((t / (r.scale * s) - 1.0).abs());
         }
-        assert!(firsts.len() >= 2, "{side:?}: at least two heel strikes");
     }
     100.0 * worst
+}
+
+/// How the rig's pelvis moves against the source's (its root placed from its feet) times the root scale:
+/// the largest difference of velocity (m/s) and the ratio of the peak accelerations (no root jumps).
+fn root_jumps(r: &retarget::Retargeted) -> (f32, f32) {
+    let pelvis = r.bones.iter().find(|b| b.name == "pelvis").unwrap().target;
+    let fps = r.motion.fps as f32;
+    let tgt: Vec<Vec3> = (0..r.motion.frame_count())
+        .map(|f| r.aligned_world(&r.motion, f)[pelvis].1)
+        .collect();
+    let src: Vec<Vec3> = r.source_root_m.iter().map(|p| *p * r.scale).collect();
+    let velocity =
+        |p: &[Vec3]| -> Vec<Vec3> { p.windows(2).map(|w| (w[1] - w[0]) * fps).collect() };
+    let (vt, vs) = (velocity(&tgt), velocity(&src));
+    let speed = vt
+        .iter()
+        .zip(&vs)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f32::max);
+    let peak = |v: &[Vec3]| {
+        v.windows(2)
+            .map(|w| ((w[1] - w[0]) * fps).length())
+            .fold(0.0, f32::max)
+    };
+    (speed, peak(&vt) / peak(&vs))
 }
 
 fn check_rig(src: &Rig, file: &str, preset: Preset, mesh: bool) -> Numbers {
@@ -695,17 +726,24 @@ fn check_rig(src: &Rig, file: &str, preset: Preset, mesh: bool) -> Numbers {
     assert!(slides.len() >= 4, "{file}: stances {slides:?}");
     let slide = slides.iter().map(|s| s.1).fold(0.0, f32::max);
     let min_foot = r.min_foot_height(&r.motion);
+    let root_speed = root_jumps(&r);
     let n = Numbers {
         fk_dir,
         ik_dir_legs,
         other_dir,
         slide_cm: 100.0 * slide,
         stride_err_pct: stride_error(src, &r),
+        root_speed_mps: root_speed.0,
+        root_accel_ratio: root_speed.1,
         min_foot_mm: 1000.0 * min_foot,
     };
     eprintln!(
         "{file:>18}: scale {:.3}, direction error before IK {:.3} deg, after IK thigh/shin {:.2} deg, feet/toes/trunk/arms {:.3} deg; stance slide {:.3} cm; stride error {:.2} %; lowest foot point {:+.2} mm; unreachable goals {}",
         r.scale, n.fk_dir, n.ik_dir_legs, n.other_dir, n.slide_cm, n.stride_err_pct, n.min_foot_mm, r.report.unreachable
+    );
+    eprintln!(
+        "{:>18}  pelvis velocity vs the source's x scale: max difference {:.3} m/s, peak acceleration x{:.2}; stride correction x{:.4}, root lift after IK {:.1} mm",
+        "", n.root_speed_mps, n.root_accel_ratio, r.report.stride_correction, 1000.0 * r.report.ik_lift_m
     );
     eprintln!(
         "{:>18}  capture's own stance slip {:.1} cm, root progression x{:.3}, pelvis drop {:.1} mm, IK residual {:.2} mm",
@@ -726,9 +764,15 @@ fn check_rig(src: &Rig, file: &str, preset: Preset, mesh: bool) -> Numbers {
         r.report.ik_residual_m
     );
     assert!(
-        n.ik_dir_legs < 25.0,
+        n.ik_dir_legs < 2.0,
         "{file}: IK changes thigh/shin by {:?}",
         last
+    );
+    assert!(
+        n.root_speed_mps < 1.25 && n.root_accel_ratio < 1.25,
+        "{file}: root velocity off the source's by {} m/s, acceleration x{}",
+        n.root_speed_mps,
+        n.root_accel_ratio
     );
 
     // Written files read back with the rig's names and the same joint positions.

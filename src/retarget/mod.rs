@@ -16,27 +16,33 @@
 //!    follow from the parents' world rotations, so local axis conventions (Blender's +Y along the bone, UE's
 //!    +X) do not matter. Unmapped bones keep their rest local rotation. Every mapped bone then points exactly
 //!    the way ours does.
-//! 5. **Root**: the rig's pelvis moves by our pelvis displacement times `s = leg_tgt / leg_src` (hip -> knee
-//!    -> ankle length), so strides follow the rig's legs. A capture's pelvis track and leg angles are measured
-//!    separately and need not agree: where our own stance foot would slip, its rolling contact (below) is
-//!    held and the pelvis's horizontal progression is taken from it instead (the mean over the feet in
-//!    stance; the captured progression where no foot is in stance, and the captured height always), so the
-//!    rig does not inherit the slip ([`RetargetOptions::correct_source_slip`]; [`Report::source_slip_m`]).
-//! 6. **Foot contact** (post-pass, [`RetargetOptions::foot_ik`]): stance runs from each heel strike to the
-//!    next toe-off of that foot (the capture's gait events). The foot rolls without slipping: of its contact
-//!    points (the heel point under the ankle on the sole, every joint below the foot and the BVH end sites
-//!    below it: ball, toe end, a heel bone) the lowest
-//!    is the pivot, held at its horizontal place while the foot's rotation follows the source, and the pivot
-//!    passes to the next point when that one gets lower. Vertically the pivot is put on the ground (`y` =
-//!    the rig's rest sole height) when the transferred foot is within 1 cm of it, left where it is beyond
-//!    3 cm (a capture's foot may still be coming down at its heel-strike event), linearly between. The ankle
-//!    goal that results is reached by two-bone IK on thigh and shin (knee in the plane of hip, goal and the
-//!    transferred knee, which is the sagittal plane with the knee forward; +X forward if the leg is straight).
-//!    Where a stance goal is beyond the straight leg's reach, the pelvis is lowered by what is missing
-//!    (smoothed over ±3 frames; [`Report::pelvis_drop_m`]).
-//!    The goal offset is blended in over 2 frames before heel strike and out over 3 after toe-off. In every
-//!    frame a foot whose lowest contact point would be below the ground is lifted onto it. Feet and toes keep
-//!    their transferred world rotation; only thigh and shin directions change, by what the IK needs.
+//! 5. **Root from the feet** ([`RetargetOptions::root_from_feet`]): with the bones as transferred, a root
+//!    offset pins a planted foot exactly, so contact is met by moving the root rather than by bending
+//!    legs. Stance runs from each heel strike to the next toe-off of that foot (the capture's gait
+//!    events), trimmed to the frames where the foot is within 2 mm of the ground: a capture's heel-strike
+//!    event can come frames before the heel is down (on the normative fixture, 5 frames, with the heel
+//!    4 cm up and moving forward: pinning it there was what bent the legs by 8-21 deg). In stance frames the
+//!    root's height puts the lowest contact point of either foot on the ground; its horizontal step is the
+//!    opposite of the planted foot's rolling pivot (the lowest of its contact points: the heel point under
+//!    the ankle on the sole, every joint below the foot and the BVH end sites below it) relative to the
+//!    root, mixed by how low each foot is where both are down. The same is done for the capture on our
+//!    rig, which removes its own foot slip ([`Report::source_slip_m`]); the rig's progression is then
+//!    scaled so that its stride is the capture's times `s = leg_tgt / leg_src` (hip -> knee -> ankle
+//!    length): a rig's feet roll with their own shape ([`Report::stride_correction`], within 3 % on the
+//!    sample rigs).
+//! 6. **Foot contact** (post-pass, [`RetargetOptions::foot_ik`]): what the root cannot absorb (both feet
+//!    down in double support with different proportions, the stride scaling) is left to the legs. A
+//!    planted foot's pivot is held where it was, passing to the next point when that one gets lower; where
+//!    both feet are down, the foot that is less down may follow the transferred foot by up to 3 mm a
+//!    stance. The legs reach the goals by a swing about the hip, which keeps the knee angle (a straight
+//!    knee would need a large change for a small change of length), and the root is lifted where a swung
+//!    foot would go below the ground. The goal offset is blended in over 2 frames before the planted phase
+//!    and out over 3 after. Feet and toes keep their transferred world rotation.
+//!
+//!    Without `root_from_feet` the captured pelvis track is scaled by `s` as it is, stance goals are
+//!    pulled onto the ground (within 1 cm, not beyond 3 cm), reached by two-bone IK on thigh and shin
+//!    (knee in the plane of hip, goal and transferred knee), the pelvis is lowered where a goal is out of
+//!    reach ([`Report::pelvis_drop_m`]) and a foot below the ground is lifted onto it by the IK.
 
 pub mod bone_map;
 
@@ -62,6 +68,13 @@ const BLEND_OUT: usize = 3;
 const CONTACT_NEAR: f32 = 0.01;
 /// ...and one this far above it is left at its height (linear in between).
 const CONTACT_FAR: f32 = 0.03;
+/// How far (metres) a planted foot's pivot may follow the transferred foot where the two feet's
+/// prescriptions of the root disagree (double support), before the IK holds it: half the 1 cm that the
+/// foot-contact requirement allows.
+const SLIP_BUDGET: f32 = 0.003;
+/// A stance foot whose lowest contact point is within this height of the ground (metres) is planted when
+/// the root is placed from the feet (the same height under which the slide is measured).
+const CONTACT_HOLD: f32 = 0.002;
 
 /// Length unit of a BVH rig (BVH does not declare one).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -252,16 +265,17 @@ pub fn load_rig(path: &Path, units: RigUnits) -> Result<TargetRig, RetargetError
 pub struct RetargetOptions {
     /// Run the foot-contact pass (stance IK and ground clamp).
     pub foot_ik: bool,
-    /// Correct the capture's root progression for its own foot slip in stance before scaling it (see the
-    /// [module docs](self)); `false` scales the captured pelvis trajectory as it is.
-    pub correct_source_slip: bool,
+    /// Place the root from the planted feet, for the capture (its own foot slip removed) and for the rig
+    /// (see the [module docs](self)); `false` scales the captured pelvis trajectory as it is and leaves all
+    /// of the foot contact to the IK.
+    pub root_from_feet: bool,
 }
 
 impl Default for RetargetOptions {
     fn default() -> Self {
         RetargetOptions {
             foot_ik: true,
-            correct_source_slip: true,
+            root_from_feet: true,
         }
     }
 }
@@ -343,6 +357,12 @@ pub struct Report {
     pub root_progression_ratio: f32,
     /// Largest lowering of the pelvis to bring a stance goal within the leg's reach, metres.
     pub pelvis_drop_m: f32,
+    /// Largest raising of the root after the IK, where a swung leg would have put its foot below the
+    /// ground, metres (with [`RetargetOptions::root_from_feet`]).
+    pub ik_lift_m: f32,
+    /// Factor on the rig's progression from its planted feet that makes its stride the source's times
+    /// [`Retargeted::scale`] (1 = none).
+    pub stride_correction: f32,
 }
 
 /// A retargeted motion.
@@ -368,8 +388,13 @@ pub struct Retargeted {
     pub ground_y: f32,
     /// Left then right leg.
     pub legs: [Leg; 2],
-    /// Stance phases used by the foot pass.
+    /// Stance phases from the capture's gait events.
     pub stances: Vec<Stance>,
+    /// The planted phases the foot pass holds: the stance phases trimmed to where the foot is on the ground
+    /// (the stance phases themselves with [`RetargetOptions::root_from_feet`] off).
+    pub contacts: Vec<Stance>,
+    /// The same for the capture on our rig (what [`Retargeted::source_root_m`] is placed by).
+    pub source_contacts: Vec<Stance>,
     /// Numbers.
     pub report: Report,
 }
@@ -844,39 +869,28 @@ pub fn retarget(
             }
         }
     }
-    if options.correct_source_slip {
-        for f in 1..frames {
-            let mut step = Vec3::ZERO;
-            let mut feet = 0;
-            for (li, (foot, (locals, _))) in src_contacts.iter().enumerate() {
-                let in_stance = stances
-                    .iter()
-                    .any(|st| side_index(st.side) == li && st.first < f && f <= st.last);
-                if !in_stance {
-                    continue;
-                }
-                let rel = |g: usize, k: usize| {
-                    let (r, p) = src_worlds[g][*foot];
-                    p + r * locals[k] - captured_root[g]
+    let mut source_contacts = stances.clone();
+    if options.root_from_feet {
+        let rel: Vec<[Vec<Vec3>; 2]> = (0..frames)
+            .map(|f| {
+                let leg = |li: usize| {
+                    let (foot, (locals, _)) = &src_contacts[li];
+                    let (r, p) = src_worlds[f][*foot];
+                    locals
+                        .iter()
+                        .map(|c| p + r * *c - captured_root[f])
+                        .collect()
                 };
-                let now: Vec<Vec3> = (0..locals.len()).map(|k| rel(f, k)).collect();
-                let k = lowest(&now);
-                let d = rel(f - 1, k) - now[k];
-                step += Vec3::new(d.x, 0.0, d.z);
-                feet += 1;
-            }
-            let captured = captured_root[f] - captured_root[f - 1];
-            let horizontal = if feet > 0 {
-                step / feet as f32
-            } else {
-                Vec3::new(captured.x, 0.0, captured.z)
-            };
-            source_root[f] = Vec3::new(
-                source_root[f - 1].x + horizontal.x,
-                captured_root[f].y,
-                source_root[f - 1].z + horizontal.z,
-            );
-        }
+                [leg(0), leg(1)]
+            })
+            .collect();
+        let src_ground = src_contacts
+            .iter()
+            .map(|(_, (_, g))| *g)
+            .fold(f32::MAX, f32::min);
+        let (placed, planted, _) = place_root(&rel, &stances, src_ground, &captured_root);
+        source_root = placed;
+        source_contacts = planted;
     }
     let travel = |r: &[Vec3]| {
         r.windows(2)
@@ -906,6 +920,39 @@ pub fn retarget(
         root_positions.push(tgt.joints()[0].offset_m + desired - at_zero[pelvis_t]);
         driven_frames.push(driven);
     }
+    let mut contacts = stances.clone();
+    let mut hold = [vec![0.0f32; frames], vec![0.0f32; frames]];
+    for s in &stances {
+        hold[side_index(s.side)][s.first..=s.last].fill(1.0);
+    }
+    if options.root_from_feet {
+        // The root that keeps the rig's planted feet where they are, with the bones as transferred.
+        let rel: Vec<[Vec<Vec3>; 2]> = driven_frames
+            .iter()
+            .map(|driven| foot_points(&tgt, root_rest, &legs, driven))
+            .collect();
+        let (mut placed, planted, weights) = place_root(&rel, &stances, ground_y, &root_positions);
+        // The rig's feet roll with their own shape (a heel behind the ankle, longer toes), so its
+        // progression need not be the source's times the leg-length scale: scale it to that, and let the
+        // stance legs swing by the little it takes (see `foot_pass`).
+        let net = |r: &[Vec3]| {
+            let d = r[frames - 1] - r[0];
+            Vec3::new(d.x, 0.0, d.z).length()
+        };
+        let (want, got) = (scale * net(&source_root), net(&placed));
+        if got > 1e-3 && want > 1e-3 {
+            let k = want / got;
+            report.stride_correction = k;
+            let start = placed[0];
+            for p in &mut placed {
+                p.x = start.x + k * (p.x - start.x);
+                p.z = start.z + k * (p.z - start.z);
+            }
+        }
+        root_positions = placed;
+        contacts = planted;
+        hold = weights;
+    }
     let fk_driven = driven_frames.clone();
     let fk_roots = root_positions.clone();
 
@@ -914,12 +961,22 @@ pub fn retarget(
             &tgt,
             root_rest,
             &legs,
-            &stances,
+            &contacts,
             ground_y,
+            options.root_from_feet,
+            &hold,
             &mut root_positions,
             &mut driven_frames,
             &mut report,
         );
+        if options.root_from_feet {
+            // A leg swung by the IK may have lowered its foot below the ground: lift the root over it.
+            for (driven, root) in driven_frames.iter().zip(root_positions.iter_mut()) {
+                let y = lift(&foot_points(&tgt, root_rest, &legs, driven), ground_y);
+                report.ik_lift_m = report.ik_lift_m.max(y - root.y);
+                root.y = root.y.max(y);
+            }
+        }
     }
 
     // Back to the rig's own frame: only the root changes.
@@ -972,6 +1029,8 @@ pub fn retarget(
         ground_y,
         legs,
         stances,
+        contacts,
+        source_contacts,
         report,
     };
     let errors = |m: &Motion| result.direction_errors(source, m);
@@ -1045,8 +1104,131 @@ pub fn stance_phases(motion: &Motion) -> Vec<Stance> {
     out
 }
 
-/// The foot-contact pass (see the [module docs](self)): rolling contact in stance, pelvis drop where a goal
-/// is out of reach, ground clamp, two-bone IK.
+/// Both feet's contact points relative to the root, with the rig posed by `driven` (see [`compose`]).
+fn foot_points(
+    tgt: &Skeleton,
+    root_rest: Quat,
+    legs: &[Leg; 2],
+    driven: &[Option<Quat>],
+) -> [Vec<Vec3>; 2] {
+    let world = compose(tgt, root_rest, driven);
+    let at_zero = positions(tgt, &world, Vec3::ZERO);
+    let leg = |leg: &Leg| {
+        leg.contacts
+            .iter()
+            .map(|c| at_zero[leg.foot] + world[leg.foot] * *c)
+            .collect()
+    };
+    [leg(&legs[0]), leg(&legs[1])]
+}
+
+/// The root height at which the lowest contact point of either foot (`rel`: relative to the root) is on
+/// the ground.
+fn lift(rel: &[Vec<Vec3>; 2], ground_y: f32) -> f32 {
+    let low = rel.iter().flatten().map(|p| p.y).fold(f32::MAX, f32::min);
+    ground_y - low
+}
+
+/// The root position per frame that keeps the planted feet still with the bones as they are, and the
+/// planted phases: `rel[f][leg]` are a foot's contact points relative to the root at frame `f`.
+///
+/// 1. Height: in every frame of a stance phase (from the gait events) the root sits so that the lowest
+///    contact point of either foot is on the ground ([`lift`]); elsewhere it keeps its height offset from
+///    `fallback` interpolated between the stance frames around, and never lets a foot below the ground.
+/// 2. Planted phases: a stance phase trimmed to the frames from the first to the last where the foot's
+///    lowest point is within [`CONTACT_HOLD`] of the ground, and extended over the frames next to it where
+///    the foot is still (or already) that low. A capture's heel-strike event can come frames
+///    before the heel is down (and its toe-off after the toes are up); a foot still in the air is not
+///    held.
+/// 3. Progression: while a foot is planted its lowest contact point (the rolling pivot) prescribes the
+///    root's horizontal step, the opposite of the pivot's motion relative to the root. Where both feet are
+///    planted their steps are mixed with weights falling from 1 on the ground to 0 at [`CONTACT_HOLD`]
+///    above it (one foot is always on it: step 1), so the foot that bears the contact leads and the root's
+///    velocity changes smoothly. With no foot planted the root steps as `fallback` does.
+fn place_root(
+    rel: &[[Vec<Vec3>; 2]],
+    stances: &[Stance],
+    ground_y: f32,
+    fallback: &[Vec3],
+) -> (Vec<Vec3>, Vec<Stance>, [Vec<f32>; 2]) {
+    let frames = rel.len();
+    let mut root = fallback.to_vec();
+    // 1. Height.
+    let in_stance = |f: usize| stances.iter().any(|s| s.first <= f && f <= s.last);
+    let known: Vec<usize> = (0..frames).filter(|&f| in_stance(f)).collect();
+    let offset = |f: usize| lift(&rel[f], ground_y) - fallback[f].y;
+    if let (Some(&first), Some(&last)) = (known.first(), known.last()) {
+        let mut k = 0;
+        for (f, r) in root.iter_mut().enumerate() {
+            while k + 1 < known.len() && known[k + 1] <= f {
+                k += 1;
+            }
+            let dy = if f <= first {
+                offset(first)
+            } else if f >= last {
+                offset(last)
+            } else if known[k] == f {
+                offset(f)
+            } else {
+                let (a, b) = (known[k], known[k + 1]);
+                offset(a) + (offset(b) - offset(a)) * (f - a) as f32 / (b - a) as f32
+            };
+            r.y = (fallback[f].y + dy).max(lift(&rel[f], ground_y));
+        }
+    }
+    // 2. Planted phases.
+    let planted: Vec<Stance> = stances
+        .iter()
+        .filter_map(|s| {
+            let li = side_index(s.side);
+            let on = |f: &usize| {
+                let low = rel[*f][li].iter().map(|p| p.y).fold(f32::MAX, f32::min);
+                root[*f].y + low - ground_y <= CONTACT_HOLD
+            };
+            let first = (s.first..=s.last).find(on)?;
+            let last = (s.first..=s.last).rev().find(on)?;
+
+            Some(Stance {
+                side: s.side,
+                first,
+                last,
+            })
+        })
+        .collect();
+    // 3. Progression.
+    let mut w = [vec![0.0f32; frames], vec![0.0f32; frames]];
+    for s in &planted {
+        let li = side_index(s.side);
+        for f in s.first..=s.last {
+            let low = rel[f][li].iter().map(|p| p.y).fold(f32::MAX, f32::min);
+            let height = root[f].y + low - ground_y;
+            w[li][f] = (1.0 - height / CONTACT_HOLD).clamp(0.0, 1.0);
+        }
+    }
+    for f in 1..frames {
+        let weight = w[0][f] + w[1][f];
+        let step = if weight > 0.0 {
+            (0..2)
+                .map(|li| {
+                    let k = lowest(&rel[f][li]);
+                    w[li][f] * (rel[f - 1][li][k] - rel[f][li][k])
+                })
+                .sum::<Vec3>()
+                / weight
+        } else {
+            fallback[f] - fallback[f - 1]
+        };
+        root[f].x = root[f - 1].x + step.x;
+        root[f].z = root[f - 1].z + step.z;
+    }
+    (root, planted, w)
+}
+
+/// The foot-contact pass (see the [module docs](self)): rolling contact over the planted phases `stances`,
+/// held by `hold` (per leg and frame, 1 = fully; the rest follows the transferred foot, within
+/// [`SLIP_BUDGET`]); with `root_placed`, horizontal goals reached by a swing of the leg about the hip,
+/// otherwise goals pulled onto the ground, pelvis drop where a goal is out of reach, ground clamp and
+/// two-bone IK.
 #[allow(clippy::too_many_arguments)]
 fn foot_pass(
     tgt: &Skeleton,
@@ -1054,6 +1236,8 @@ fn foot_pass(
     legs: &[Leg; 2],
     stances: &[Stance],
     ground_y: f32,
+    root_placed: bool,
+    hold: &[Vec<f32>; 2],
     root_positions: &mut [Vec3],
     driven: &mut [Vec<Option<Quat>>],
     report: &mut Report,
@@ -1088,20 +1272,39 @@ fn foot_pass(
             let c0 = offsets(s.first);
             let mut pivot = lowest(&c0);
             let mut anchor = fk_pos[s.first][leg.foot] + c0[pivot];
+            let mut start = anchor;
             for f in s.first..=s.last {
                 let c = offsets(f);
                 let next = lowest(&c);
                 if next != pivot {
                     // The next point takes over where it is (it rolled with the foot about the old pivot).
                     let before = goals[f - 1].unwrap_or(fk_pos[f - 1][leg.foot]);
+                    // The slip so far carries over: the budget is per stance, not per pivot.
+                    let slip = anchor - start;
                     anchor = before + offsets(f - 1)[next];
+                    start = anchor - slip;
                     pivot = next;
                 }
                 // Horizontally the pivot stays put; vertically it is pulled onto the ground when the
                 // transferred foot is near it (fully within CONTACT_NEAR, not at all beyond CONTACT_FAR).
                 let fk_point = fk_pos[f][leg.foot] + c[pivot];
+                if f > s.first {
+                    // A foot held only partly follows the transferred foot by the rest.
+                    let moved = fk_point - (fk_pos[f - 1][leg.foot] + offsets(f - 1)[pivot]);
+                    let free = 1.0 - hold[li][f];
+                    anchor += Vec3::new(moved.x, 0.0, moved.z) * free;
+                    // ...but by no more than the slip budget, the IK takes the rest.
+                    let slip = anchor - start;
+                    if slip.length() > SLIP_BUDGET {
+                        anchor = start + slip * (SLIP_BUDGET / slip.length());
+                    }
+                }
                 let height = fk_point.y - ground_y;
-                let pull = ((CONTACT_FAR - height) / (CONTACT_FAR - CONTACT_NEAR)).clamp(0.0, 1.0);
+                let pull = if !root_placed {
+                    ((CONTACT_FAR - height) / (CONTACT_FAR - CONTACT_NEAR)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 let point = Vec3::new(anchor.x, fk_point.y - pull * height, anchor.z);
                 goals[f] = Some(point - c[pivot]);
                 weight[f] = 1.0;
@@ -1139,6 +1342,8 @@ fn foot_pass(
             let goal = stance_goal[li][f].or_else(|| blend[li][f].map(|d| fk_pos[f][leg.foot] + d));
             let Some(goal) = goal else { continue };
             let d = goal - fk_pos[f][leg.thigh];
+            // A leg as straight as the transferred one is within reach.
+            let reach = reach.max((fk_pos[f][leg.foot] - fk_pos[f][leg.thigh]).length());
             let flat = Vec3::new(d.x, 0.0, d.z).length_squared();
             let vertical = (reach * reach - flat).max(0.0).sqrt();
             drop[f] = drop[f].max(-d.y - vertical);
@@ -1184,7 +1389,7 @@ fn foot_pass(
                 .or_else(|| blend[li][f].map(|d| fk_pos[f][leg.foot] + d))
                 .unwrap_or(pos[f][leg.foot]);
             let low = c.iter().map(|v| v.y).fold(f32::MAX, f32::min);
-            if goal.y + low < ground_y {
+            if !root_placed && goal.y + low < ground_y {
                 goal.y = ground_y - low;
             }
             if (goal - pos[f][leg.foot]).length() < 1e-7 {
@@ -1192,8 +1397,23 @@ fn foot_pass(
             }
             let hip = pos[f][leg.thigh];
             let knee_fk = pos[f][leg.shin];
-            let (knee, reached) = two_bone(hip, goal, thigh_len, shin_len, knee_fk - hip);
-            let miss = (reached - goal).length();
+            let (knee, reached, miss) = if root_placed {
+                // Horizontal goals only: swing the whole leg about the hip, which keeps the knee angle
+                // (a near-straight leg would need a large knee change for a small change of length).
+                let ankle = pos[f][leg.foot];
+                let length = (ankle - hip).length();
+                let flat = Vec3::new(goal.x - hip.x, 0.0, goal.z - hip.z);
+                let r = flat.length().min(length);
+                let to = Vec3::new(goal.x, hip.y - (length * length - r * r).sqrt(), goal.z);
+                let swing =
+                    Quat::from_rotation_arc((ankle - hip).normalize(), (to - hip).normalize());
+                let knee = hip + swing * (knee_fk - hip);
+                let miss = Vec3::new(to.x - goal.x, 0.0, to.z - goal.z).length();
+                (knee, to, miss)
+            } else {
+                let (knee, reached) = two_bone(hip, goal, thigh_len, shin_len, knee_fk - hip);
+                (knee, reached, (reached - goal).length())
+            };
             if miss > 1e-4 {
                 report.unreachable += 1;
             }

@@ -71,7 +71,7 @@ pub fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot map the bones of {}", args.rig.display()))?;
     let options = RetargetOptions {
         foot_ik: !args.no_foot_ik,
-        correct_source_slip: !args.keep_source_root,
+        root_from_feet: !args.keep_source_root,
     };
     let result = retarget::retarget(&source, &target.skeleton, &map, &options)?;
     let overwrite = if args.force {
@@ -98,7 +98,7 @@ pub fn run(args: &Args) -> Result<()> {
         100.0 * r.stance_slide_m,
         100.0 * r.min_foot_height_m
     );
-    if options.correct_source_slip && r.source_slip_m > 0.01 {
+    if options.root_from_feet && r.source_slip_m > 0.01 {
         println!(
             "note: the capture's own stance feet slip by up to {:.1} cm; the root progression was corrected to follow them ({:+.1} %)",
             100.0 * r.source_slip_m,
