@@ -700,7 +700,7 @@ fn check_rig(src: &Rig, file: &str, preset: Preset, mesh: bool) -> Numbers {
     }
     if file == "cmu.bvh" {
         assert!(
-            matches!(rig.source, RigSource::Bvh { metres_per_unit } if (metres_per_unit - f64::from(CMU_UNIT_M)).abs() < 1e-6),
+            matches!(rig.source, RigSource::Bvh { metres_per_unit, .. } if (metres_per_unit - f64::from(CMU_UNIT_M)).abs() < 1e-6),
             "CMU units detected"
         );
     }
@@ -789,8 +789,25 @@ fn check_rig(src: &Rig, file: &str, preset: Preset, mesh: bool) -> Numbers {
                     },
                 )
                 .unwrap();
-                let k = match rig.source {
-                    RigSource::Bvh { metres_per_unit } => metres_per_unit as f32,
+                let k = match &rig.source {
+                    RigSource::Bvh {
+                        metres_per_unit,
+                        channels,
+                    } => {
+                        // The rig's own channels, joint by joint, in its order.
+                        let text = std::fs::read_to_string(&out).unwrap();
+                        let layout = bvh::read_layout(text.as_bytes()).unwrap();
+                        assert_eq!(&layout, channels, "{file}: BVH channel layout");
+                        if file == "cmu.bvh" {
+                            assert_eq!(
+                                text.matches("CHANNELS 3 Zrotation Yrotation Xrotation")
+                                    .count(),
+                                s.len() - 1
+                            );
+                            assert!(text.contains("CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation"));
+                        }
+                        *metres_per_unit as f32
+                    }
                     RigSource::Gltf { .. } => 0.01,
                 };
                 let joints = s

@@ -51,29 +51,59 @@ impl EulerZxy {
 
     /// Of the two equivalent decompositions, each shifted by whole turns, the one nearest to
     /// `previous`, so that angle curves stay continuous across frames (no ±360° jumps).
+    #[cfg(test)]
     pub(crate) fn nearest_to(self, previous: EulerZxy) -> EulerZxy {
-        use std::f64::consts::PI;
-        let alternative = EulerZxy {
-            z: self.z + PI,
-            x: PI - self.x,
-            y: self.y + PI,
-        };
-        let unwrap = |a: f64, prev: f64| a - (2.0 * PI) * ((a - prev) / (2.0 * PI)).round();
-        let fit = |e: EulerZxy| EulerZxy {
-            z: unwrap(e.z, previous.z),
-            x: unwrap(e.x, previous.x),
-            y: unwrap(e.y, previous.y),
-        };
-        let distance = |e: EulerZxy| {
-            (e.z - previous.z).powi(2) + (e.x - previous.x).powi(2) + (e.y - previous.y).powi(2)
-        };
-        let (a, b) = (fit(self), fit(alternative));
-        if distance(b) < distance(a) {
-            b
-        } else {
-            a
-        }
+        let [z, x, y] = nearest_angles(
+            [self.z, self.x, self.y],
+            [previous.z, previous.x, previous.y],
+        );
+        EulerZxy { z, x, y }
     }
+}
+
+/// Of the two equivalent Tait–Bryan decompositions `[a, b, c]` and `[a + π, π − b, c + π]`, each
+/// shifted by whole turns, the one nearest to `previous` (continuous angle curves).
+pub(crate) fn nearest_angles(angles: [f64; 3], previous: [f64; 3]) -> [f64; 3] {
+    use std::f64::consts::PI;
+    let alternative = [angles[0] + PI, PI - angles[1], angles[2] + PI];
+    let unwrap = |a: f64, prev: f64| a - (2.0 * PI) * ((a - prev) / (2.0 * PI)).round();
+    let fit = |e: [f64; 3]| {
+        [
+            unwrap(e[0], previous[0]),
+            unwrap(e[1], previous[1]),
+            unwrap(e[2], previous[2]),
+        ]
+    };
+    let distance = |e: [f64; 3]| {
+        (e[0] - previous[0]).powi(2) + (e[1] - previous[1]).powi(2) + (e[2] - previous[2]).powi(2)
+    };
+    let (a, b) = (fit(angles), fit(alternative));
+    if distance(b) < distance(a) {
+        b
+    } else {
+        a
+    }
+}
+
+/// Euler angles in radians for three rotation channels about `axes` (0 = X, 1 = Y, 2 = Z) in file
+/// order, meaning `R = R_axes[0](a₀) · R_axes[1](a₁) · R_axes[2](a₂)`; `None` unless the three axes
+/// differ. `Z X Y` is [`EulerZxy`]'s decomposition.
+pub(crate) fn euler_angles(q: DQuat, axes: [usize; 3]) -> Option<[f64; 3]> {
+    use glam::EulerRot;
+    let order = match axes {
+        [2, 0, 1] => {
+            let e = EulerZxy::from_quat(q);
+            return Some([e.z, e.x, e.y]);
+        }
+        [0, 1, 2] => EulerRot::XYZ,
+        [0, 2, 1] => EulerRot::XZY,
+        [1, 0, 2] => EulerRot::YXZ,
+        [1, 2, 0] => EulerRot::YZX,
+        [2, 1, 0] => EulerRot::ZYX,
+        _ => return None,
+    };
+    let (a, b, c) = q.normalize().to_euler(order);
+    Some([a, b, c])
 }
 
 /// The `f64` nearest to the shortest decimal form of `v`, so that `0.3f32` becomes `0.3`
@@ -239,6 +269,36 @@ mod tests {
             (n.x - 1.9).abs() < 1e-9 && (n.z - 0.1).abs() < 1e-9,
             "{n:?}"
         );
+    }
+
+    #[test]
+    fn every_order_matches_its_channel_product() {
+        let q = DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        let axis = |a: usize, angle: f64| match a {
+            0 => DQuat::from_rotation_x(angle),
+            1 => DQuat::from_rotation_y(angle),
+            _ => DQuat::from_rotation_z(angle),
+        };
+        for axes in [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ] {
+            let e = euler_angles(q, axes).unwrap();
+            let back = axis(axes[0], e[0]) * axis(axes[1], e[1]) * axis(axes[2], e[2]);
+            assert!(same_rotation(back, q), "{axes:?}: {e:?}");
+            // The other decomposition is the same rotation too.
+            let alt = nearest_angles(e, [e[0] + 3.0, 3.0 - e[1], e[2] + 3.0]);
+            let back = axis(axes[0], alt[0]) * axis(axes[1], alt[1]) * axis(axes[2], alt[2]);
+            assert!(
+                same_rotation(back, q) && (alt[1] - e[1]).abs() > 0.1,
+                "{axes:?}: {alt:?}"
+            );
+        }
+        assert_eq!(euler_angles(q, [0, 0, 1]), None);
     }
 
     #[test]

@@ -111,6 +111,9 @@ pub enum RigSource {
     Bvh {
         /// Metres per file unit.
         metres_per_unit: f64,
+        /// Its channels per joint (in skeleton order), which BVH output keeps (CMU's `Zrotation
+        /// Yrotation Xrotation` ...).
+        channels: Vec<Vec<bvh::Channel>>,
     },
     /// A glTF file (`.gltf` or `.glb`), with its skinned mesh if any.
     Gltf {
@@ -217,14 +220,15 @@ pub fn load_rig(path: &Path, units: RigUnits) -> Result<TargetRig, RetargetError
     };
     match extension(path).as_str() {
         "bvh" => {
-            let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+            let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
             let (raw, _) = bvh::read_with(
-                std::io::BufReader::new(file),
+                bytes.as_slice(),
                 &BvhOptions {
                     units: BvhUnits::Metres,
                 },
             )
             .map_err(|e| fail(e.to_string()))?;
+            let channels = bvh::read_layout(bytes.as_slice()).map_err(|e| fail(e.to_string()))?;
             let metres_per_unit = units.metres_per_unit().unwrap_or_else(|| {
                 let ys: Vec<f32> = raw.rest_positions().iter().map(|p| p.y).collect();
                 let (lo, hi) = ys
@@ -242,7 +246,10 @@ pub fn load_rig(path: &Path, units: RigUnits) -> Result<TargetRig, RetargetError
             Ok(TargetRig {
                 path: path.to_path_buf(),
                 skeleton: scaled(&raw, metres_per_unit as f32)?,
-                source: RigSource::Bvh { metres_per_unit },
+                source: RigSource::Bvh {
+                    metres_per_unit,
+                    channels,
+                },
             })
         }
         "gltf" | "glb" => {
@@ -1464,8 +1471,8 @@ impl OutputFormat {
     }
 }
 
-/// Writes `result` (made for `rig`) to `output`: BVH in the rig's own units when the rig is a BVH (else
-/// centimetres), glTF as the rig's own document with the new animation when the rig is glTF (its mesh,
+/// Writes `result` (made for `rig`) to `output`: BVH in the rig's own units and channel layout (order
+/// per joint) when the rig is a BVH (else centimetres and `Zrotation Xrotation Yrotation`), glTF as the rig's own document with the new animation when the rig is glTF (its mesh,
 /// skin and materials kept) or as our skinned stick figure on the rig's hierarchy otherwise, USD with our
 /// stick figure. BVH needs contiguous frames: frames missing from the motion are interpolated here, so
 /// retarget a [`Motion::to_contiguous`] source for BVH (the command line does) to have the foot pass see
@@ -1503,8 +1510,10 @@ pub fn write_output(
     };
     match format {
         OutputFormat::Bvh => {
-            let per_metre = match rig.source {
-                RigSource::Bvh { metres_per_unit } => (1.0 / metres_per_unit) as f32,
+            let per_metre = match &rig.source {
+                RigSource::Bvh {
+                    metres_per_unit, ..
+                } => (1.0 / metres_per_unit) as f32,
                 RigSource::Gltf { .. } => 100.0,
             };
             let skeleton = scaled(&result.skeleton, per_metre)?;
@@ -1514,14 +1523,16 @@ pub fn write_output(
             }
             let file = std::fs::File::create(&path).map_err(io(&path))?;
             let mut w = std::io::BufWriter::new(file);
-            bvh::write(
-                &mut w,
-                &skeleton,
-                &motion,
-                &BvhOptions {
-                    units: BvhUnits::Metres,
-                },
-            )?;
+            let options = BvhOptions {
+                units: BvhUnits::Metres,
+            };
+            match &rig.source {
+                // The rig's own channel layout (order per joint) and units.
+                RigSource::Bvh { channels, .. } => {
+                    bvh::write_with_channels(&mut w, &skeleton, &motion, &options, channels)?
+                }
+                RigSource::Gltf { .. } => bvh::write(&mut w, &skeleton, &motion, &options)?,
+            }
             std::io::Write::flush(&mut w).map_err(io(&path))?;
         }
         OutputFormat::Gltf | OutputFormat::Glb => {

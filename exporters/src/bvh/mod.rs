@@ -10,6 +10,8 @@
 //! (offsets rotated by the parent's world rest rotation) and bakes the rest rotations into the
 //! written rotations, `R_bvh = Rrest_world(parent) · q · rest⁻¹ · Rrest_world(parent)⁻¹`, which
 //! keeps every world joint position identical. All-zero channels therefore mean "rest pose".
+//! [`write_with_channels`] writes another file's layout instead (e.g. a CMU rig's `Zrotation
+//! Yrotation Xrotation`, as [`read_layout`] reads it): its channels per joint, in its order.
 //!
 //! The reader is ours too. `bvh_anim` 0.4 (the only BVH parser on crates.io) panics on
 //! malformed hierarchies (`panic!("Unexpected root")`, unbalanced braces underflow a counter),
@@ -22,8 +24,8 @@ mod write;
 
 use thiserror::Error;
 
-pub use read::{read, read_with};
-pub use write::write;
+pub use read::{read, read_layout, read_with, Channel};
+pub use write::{write, write_with_channels};
 
 use crate::{MotionError, SkeletonError};
 

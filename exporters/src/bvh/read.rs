@@ -8,6 +8,23 @@ use glam::{DQuat, Quat, Vec3};
 use super::{BvhError, BvhOptions};
 use crate::{Joint, Motion, Skeleton};
 
+/// The channels of every joint of a BVH file, in joint order (the order of the skeleton [`read_with`]
+/// gives), as the file declares them: what [`super::write_with_channels`] needs to write a motion back in the
+/// file's own layout.
+///
+/// # Errors
+/// As [`read_with`].
+pub fn read_layout(mut r: impl Read) -> Result<Vec<Vec<Channel>>, BvhError> {
+    let mut bytes = Vec::new();
+    r.read_to_end(&mut bytes)?;
+    let parsed = parse(&String::from_utf8_lossy(&bytes))?;
+    Ok(parsed
+        .joints
+        .into_iter()
+        .map(|j| j.channels.unwrap_or_default())
+        .collect())
+}
+
 /// Reads a BVH file in centimetres (the common case); see [`read_with`].
 ///
 /// # Errors
@@ -40,13 +57,28 @@ pub fn read_with(mut r: impl Read, options: &BvhOptions) -> Result<(Skeleton, Mo
     convert(parsed, options.units.per_metre())
 }
 
+/// One BVH channel, by axis (0 = X, 1 = Y, 2 = Z).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Channel {
+pub enum Channel {
+    /// `Xposition`, `Yposition` or `Zposition`.
     Position(usize),
+    /// `Xrotation`, `Yrotation` or `Zrotation`.
     Rotation(usize),
 }
 
 impl Channel {
+    /// The channel's name in a BVH file (`Zrotation` ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Position(0) => "Xposition",
+            Channel::Position(1) => "Yposition",
+            Channel::Position(_) => "Zposition",
+            Channel::Rotation(0) => "Xrotation",
+            Channel::Rotation(1) => "Yrotation",
+            Channel::Rotation(_) => "Zrotation",
+        }
+    }
+
     fn parse(token: &str) -> Option<Channel> {
         let lower = token.to_ascii_lowercase();
         let axis = match lower.as_bytes().first()? {

@@ -5,8 +5,8 @@ use std::io::Write;
 
 use glam::DQuat;
 
-use super::{BvhError, BvhOptions};
-use crate::math::{dquat, dvec3, fixed, rest_world_rotations, EulerZxy};
+use super::{BvhError, BvhOptions, Channel};
+use crate::math::{dquat, dvec3, euler_angles, fixed, nearest_angles, rest_world_rotations};
 use crate::names::{bvh_name, sanitise_unique};
 use crate::{Motion, Skeleton};
 
@@ -27,7 +27,46 @@ pub fn write(
     motion: &Motion,
     options: &BvhOptions,
 ) -> Result<(), BvhError> {
+    let rotation = [
+        Channel::Rotation(2),
+        Channel::Rotation(0),
+        Channel::Rotation(1),
+    ];
+    let channels: Vec<Vec<Channel>> = (0..skeleton.len())
+        .map(|i| {
+            let mut c = Vec::with_capacity(6);
+            if i == 0 {
+                c.extend((0..3).map(Channel::Position));
+            }
+            c.extend(rotation);
+            c
+        })
+        .collect();
+    write_with_channels(w, skeleton, motion, options, &channels)
+}
+
+/// Writes `motion` on `skeleton` as BVH text with `channels[i]` on joint `i`, in that order: e.g. a
+/// rig's own layout from [`super::read_layout`]. Every joint needs three rotation channels about
+/// different axes, or none if it never turns from its rest; the root needs its three position
+/// channels; a position channel on another joint holds its (constant) offset.
+///
+/// # Errors
+/// As [`write()`], and [`BvhError::Unsupported`] for a layout that cannot hold the motion.
+pub fn write_with_channels(
+    w: &mut impl Write,
+    skeleton: &Skeleton,
+    motion: &Motion,
+    options: &BvhOptions,
+    channels: &[Vec<Channel>],
+) -> Result<(), BvhError> {
     motion.validate(skeleton.len())?;
+    if channels.len() != skeleton.len() {
+        return Err(BvhError::Unsupported(format!(
+            "the channel layout has {} joints, the skeleton {}",
+            channels.len(),
+            skeleton.len()
+        )));
+    }
     if motion.frame_count() == 0 {
         return Err(BvhError::NoFrames);
     }
@@ -42,6 +81,46 @@ pub fn write(
     let scale = options.units.per_metre();
     let joints = skeleton.joints();
     let names = sanitise_unique(joints.iter().map(|j| j.name.as_str()), bvh_name);
+    // Per joint, the rotation channels' axes (None: no rotation channels).
+    let mut rotation_axes: Vec<Option<[usize; 3]>> = Vec::with_capacity(joints.len());
+    for (i, c) in channels.iter().enumerate() {
+        let axes: Vec<usize> = c
+            .iter()
+            .filter_map(|c| match c {
+                Channel::Rotation(a) => Some(*a),
+                Channel::Position(_) => None,
+            })
+            .collect();
+        let positions = c.len() - axes.len();
+        let unsupported = |what: String| {
+            Err(BvhError::Unsupported(format!(
+                "joint `{}`: {what}",
+                joints[i].name
+            )))
+        };
+        if i == 0 && positions != 3 {
+            return unsupported(format!(
+                "the root needs 3 position channels, the layout has {positions}"
+            ));
+        }
+        rotation_axes.push(match axes.as_slice() {
+            [] => None,
+            &[a, b, c] if euler_angles(DQuat::IDENTITY, [a, b, c]).is_some() => Some([a, b, c]),
+            _ => {
+                return unsupported(format!(
+                    "{} rotation channels; the writer needs three about different axes, or none",
+                    axes.len()
+                ))
+            }
+        });
+    }
+    let channel_names = |i: usize| {
+        channels[i]
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let rest_world = rest_world_rotations(skeleton);
     let order = depth_first(skeleton);
     let vec = |v: glam::DVec3| {
@@ -81,19 +160,29 @@ pub fn write(
             None => {
                 let _ = write!(
                     text,
-                    "ROOT {}\n{{\n\tOFFSET {}\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n",
+                    "ROOT {}\n{{\n\tOFFSET {}\n\tCHANNELS {} {}\n",
                     names[i],
-                    vec(dvec3(joints[i].offset_m))
+                    vec(dvec3(joints[i].offset_m)),
+                    channels[i].len(),
+                    channel_names(i)
                 );
             }
             Some(p) => {
                 let offset = rest_world[p] * dvec3(joints[i].offset_m);
                 let _ = write!(
                     text,
-                    "{pad}JOINT {}\n{pad}{{\n{pad}\tOFFSET {}\n{pad}\tCHANNELS 3 Zrotation Xrotation Yrotation\n",
+                    "{pad}JOINT {}\n{pad}{{\n{pad}\tOFFSET {}\n",
                     names[i],
                     vec(offset)
                 );
+                if !channels[i].is_empty() {
+                    let _ = writeln!(
+                        text,
+                        "{pad}\tCHANNELS {} {}",
+                        channels[i].len(),
+                        channel_names(i)
+                    );
+                }
             }
         }
         open.push(i);
@@ -110,26 +199,47 @@ pub fn write(
     w.write_all(text.as_bytes())?;
 
     // Per joint: R_bvh = Rw(parent) · q · rest⁻¹ · Rw(parent)⁻¹, continuous over frames.
-    let mut previous: Vec<Option<EulerZxy>> = vec![None; joints.len()];
+    let mut previous: Vec<Option<[f64; 3]>> = vec![None; joints.len()];
     let mut line = String::new();
     for f in 0..motion.frame_count() {
         line.clear();
-        let root = dvec3(joints[0].offset_m + motion.root_translation_m[f]);
-        line.push_str(&vec(root));
         let rotations = motion.frame_rotations(f);
         for &i in &order {
             let parent_world = joints[i].parent.map_or(DQuat::IDENTITY, |p| rest_world[p]);
             let local = dquat(rotations[i]).normalize();
             let rest = dquat(joints[i].rest_rotation);
             let bvh = parent_world * local * rest.inverse() * parent_world.inverse();
-            let mut e = EulerZxy::from_quat(bvh);
-            if let Some(prev) = previous[i] {
-                e = e.nearest_to(prev);
-            }
-            previous[i] = Some(e);
-            for angle in [e.z, e.x, e.y] {
-                line.push(' ');
-                line.push_str(&fixed(angle.to_degrees(), DECIMALS));
+            let angles = match rotation_axes[i] {
+                Some(axes) => {
+                    let mut e = euler_angles(bvh, axes).expect("axes checked above");
+                    if let Some(prev) = previous[i] {
+                        e = nearest_angles(e, prev);
+                    }
+                    previous[i] = Some(e);
+                    e
+                }
+                None if bvh.dot(DQuat::IDENTITY).abs() < 1.0 - 1e-9 => {
+                    return Err(BvhError::Unsupported(format!(
+                        "joint `{}` turns at frame {f} but has no rotation channels",
+                        joints[i].name
+                    )))
+                }
+                None => [0.0; 3],
+            };
+            let position = match joints[i].parent {
+                None => dvec3(joints[0].offset_m + motion.root_translation_m[f]),
+                Some(p) => rest_world[p] * dvec3(joints[i].offset_m),
+            } * scale;
+            let mut rotation = angles.into_iter();
+            for c in &channels[i] {
+                let value = match c {
+                    Channel::Position(a) => position[*a],
+                    Channel::Rotation(_) => rotation.next().unwrap_or(0.0).to_degrees(),
+                };
+                if !line.is_empty() {
+                    line.push(' ');
+                }
+                line.push_str(&fixed(value, DECIMALS));
             }
         }
         line.push('\n');
@@ -208,6 +318,71 @@ mod tests {
             )),
             "{text}"
         );
+    }
+
+    #[test]
+    fn writes_another_layout_with_the_same_poses() {
+        let s = skeleton();
+        let mut m = Motion::rest(&s, 25.0, 0);
+        m.root_translation_m[0] = Vec3::new(0.3, -0.05, 0.1);
+        m.rotations = vec![
+            Quat::from_euler(glam::EulerRot::XYZ, 0.2, -0.4, 0.3),
+            Quat::from_rotation_x(-0.6),
+            Quat::from_rotation_z(0.25),
+            Quat::from_euler(glam::EulerRot::YXZ, 0.5, 0.9, -0.1),
+        ];
+        // CMU's order on the root and joints, and a Blender-style joint with position channels.
+        let zyx = [
+            Channel::Rotation(2),
+            Channel::Rotation(1),
+            Channel::Rotation(0),
+        ];
+        let mut layout: Vec<Vec<Channel>> = vec![(0..3).map(Channel::Position).collect(); 4];
+        layout[0].extend(zyx);
+        layout[1] = zyx.to_vec();
+        layout[2].extend([
+            Channel::Rotation(1),
+            Channel::Rotation(0),
+            Channel::Rotation(2),
+        ]);
+        layout[3] = zyx.to_vec();
+        let mut out = Vec::new();
+        write_with_channels(&mut out, &s, &m, &BvhOptions::default(), &layout).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert!(
+            text.contains("CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation"),
+            "{text}"
+        );
+        assert!(
+            text.contains("CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation"),
+            "{text}"
+        );
+        assert_eq!(
+            text.matches("CHANNELS 3 Zrotation Yrotation Xrotation")
+                .count(),
+            2
+        );
+        // Read back: the layout (in file order: Hips, Left Thigh, LeftKnee, Spine) and the positions.
+        let back_layout = crate::bvh::read_layout(text.as_bytes()).unwrap();
+        assert_eq!(
+            back_layout,
+            vec![
+                layout[0].clone(),
+                layout[1].clone(),
+                layout[3].clone(),
+                layout[2].clone()
+            ]
+        );
+        let (bs, bm) = crate::bvh::read(text.as_bytes()).unwrap();
+        let (a, b) = (s.world_positions(&m, 0), bs.world_positions(&bm, 0));
+        for (k, j) in s.joints().iter().enumerate() {
+            let p = b[bs.find(&crate::names::bvh_name(&j.name)).unwrap()];
+            assert!((p - a[k]).length() < 1e-5, "{}: {p} vs {}", j.name, a[k]);
+        }
+        // A layout that cannot hold a turn.
+        layout[1] = vec![Channel::Rotation(0)];
+        let e = write_with_channels(&mut Vec::new(), &s, &m, &BvhOptions::default(), &layout);
+        assert!(matches!(e, Err(BvhError::Unsupported(t)) if t.contains("Left Thigh")));
     }
 
     #[test]
