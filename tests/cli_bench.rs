@@ -48,19 +48,7 @@ fn bench_reports_every_stage_as_json() {
 /// than the frames' own size per extra frame would suggest if whole copies were kept per stage.
 #[test]
 fn memory_scan_grows_with_the_frames() {
-    let out = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-        .args([
-            "bench", "--runs", "1", "--json", "--memory", "--frames", "60",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = bench_json(&["--runs", "1", "--memory", "--frames", "60"]);
     let m = v["memory"].as_array().unwrap();
     let peak = |i: usize| m[i]["peak_memory_mb"].as_f64().unwrap();
     assert_eq!(m.len(), 3, "{v}");

@@ -298,6 +298,17 @@ struct Line {
     runs: Vec<Vec<(f64, f64)>>,
 }
 
+/// One leg's curve over time, in that leg's colour.
+fn leg_line(side: Side, runs: Vec<Vec<(f64, f64)>>) -> Line {
+    Line {
+        label: format!("{} leg", side_name(side)),
+        colour: side_colour(side),
+        width: 2,
+        opacity: 1.0,
+        runs,
+    }
+}
+
 /// A vertical event marker.
 struct Marker {
     x: f64,
@@ -513,19 +524,16 @@ fn time_chart(
     } else {
         [Side::Left, Side::Right]
             .into_iter()
-            .map(|side| Line {
-                label: format!("{} leg", side_name(side)),
-                colour: side_colour(side),
-                width: 2,
-                opacity: 1.0,
-                runs: time_runs(capture, |f| {
+            .map(|side| {
+                let runs = time_runs(capture, |f| {
                     let v = angle.value(f, side);
                     if angle == Angle::Ankle {
                         v - ankle_offset
                     } else {
                         v
                     }
-                }),
+                });
+                leg_line(side, runs)
             })
             .collect()
     };
@@ -629,13 +637,7 @@ fn cycle_chart(
 fn confidence_chart(capture: &Capture, events: &[events::Event]) -> Result<String, ReportError> {
     let lines = [Side::Left, Side::Right]
         .into_iter()
-        .map(|side| Line {
-            label: format!("{} leg", side_name(side)),
-            colour: side_colour(side),
-            width: 2,
-            opacity: 1.0,
-            runs: time_runs(capture, |f| leg(f, side).confidence),
-        })
+        .map(|side| leg_line(side, time_runs(capture, |f| leg(f, side).confidence)))
         .collect();
     Chart {
         title: "Confidence per leg",
