@@ -155,6 +155,31 @@ fn truncated_png_names_the_file() {
     assert_fails(&info(dir.path()), &["001.png", "cannot decode image"]);
 }
 
+/// A JPEG cut short decodes "successfully" (the rest of the scan grey) in the decoders; gaitcap refuses it,
+/// on the gray-only path and on the colour path alike.
+#[test]
+fn truncated_jpeg_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    for k in 0..3u8 {
+        let img =
+            image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([k, (x * 3) as u8, (y * 5) as u8]));
+        img.save(dir.path().join(format!("{k}.jpg"))).unwrap();
+    }
+    // Complete files read.
+    assert!(io::open(dir.path(), &InputConfig::default()).is_ok());
+    let bytes = std::fs::read(dir.path().join("1.jpg")).unwrap();
+    std::fs::write(dir.path().join("1.jpg"), &bytes[..bytes.len() * 2 / 3]).unwrap();
+    for keep_colour in [false, true] {
+        let cfg = InputConfig {
+            fps: None,
+            keep_colour,
+        };
+        let e = io::open(dir.path(), &cfg).unwrap_err().to_string();
+        assert!(e.contains("1.jpg") && e.contains("truncated"), "{e}");
+    }
+    assert_fails(&info(dir.path()), &["1.jpg", "truncated"]);
+}
+
 #[test]
 fn corrupt_jpeg_and_fake_image_and_zero_bytes() {
     let dir = tempfile::tempdir().unwrap();

@@ -138,6 +138,13 @@ fn decode(path: &Path) -> Result<DynamicImage, IoError> {
     if !has_image_magic(path) {
         return Err(bad("not a PNG or JPEG file (unrecognised content)".into()));
     }
+    if file_head(path).starts_with(JPEG_MAGIC) {
+        let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+            path: shown(path),
+            source,
+        })?;
+        jpeg_complete(&bytes).map_err(bad)?;
+    }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_FRAME_SIDE);
     limits.max_image_height = Some(MAX_FRAME_SIDE);
@@ -153,18 +160,18 @@ fn decode_jpeg_luma(path: &Path) -> Result<Option<Plane<u8>>, IoError> {
     use zune_jpeg::zune_core::{
         bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions,
     };
-    const JPEG: &[u8] = b"\xFF\xD8\xFF";
     let bytes = std::fs::read(path).map_err(|source| IoError::Read {
         path: shown(path),
         source,
     })?;
-    if !bytes.starts_with(JPEG) {
+    if !bytes.starts_with(JPEG_MAGIC) {
         return Ok(None);
     }
     let bad = |reason: String| IoError::Decode {
         path: shown(path),
         reason,
     };
+    jpeg_complete(&bytes).map_err(bad)?;
     let options = DecoderOptions::default()
         .jpeg_set_out_colorspace(ColorSpace::Luma)
         .set_max_width(MAX_FRAME_SIDE as usize)
@@ -185,15 +192,39 @@ fn decode_jpeg_luma(path: &Path) -> Result<Option<Plane<u8>>, IoError> {
     Ok(Some(Plane::from_vec(w, h, pixels)))
 }
 
+/// Refuses a JPEG cut short: the decoders (zune-jpeg, also behind `image`) fill a truncated scan with grey
+/// and report success, which would hand the pipeline a half-grey frame. A complete file has its
+/// end-of-image marker `FF D9` after the start of its last scan `FF DA` (inside scan data an `FF` byte is
+/// always followed by `00` or a restart marker, so neither pair can appear there; an embedded thumbnail's
+/// markers come before the main image's scan).
+fn jpeg_complete(bytes: &[u8]) -> Result<(), String> {
+    let last = |marker: u8| bytes.windows(2).rposition(|w| w == [0xFF, marker]);
+    match (last(0xDA), last(0xD9)) {
+        (None, _) => Err("the JPEG has no image data (no start-of-scan marker)".into()),
+        (Some(scan), Some(end)) if end > scan => Ok(()),
+        _ => {
+            Err("the JPEG is truncated: its image data stops before the end-of-image marker".into())
+        }
+    }
+}
+
 /// Whether the file starts like a PNG or a JPEG (the extension alone proves nothing).
 fn has_image_magic(path: &Path) -> bool {
     const PNG: &[u8] = b"\x89PNG\r\n\x1a\n";
-    const JPEG: &[u8] = b"\xFF\xD8\xFF";
+    let head = file_head(path);
+    head.starts_with(PNG) || head.starts_with(JPEG_MAGIC)
+}
+
+/// First bytes of a JPEG file.
+const JPEG_MAGIC: &[u8] = b"\xFF\xD8\xFF";
+
+/// The first 8 bytes of a file (fewer if it is shorter or unreadable).
+fn file_head(path: &Path) -> Vec<u8> {
     let mut head = [0u8; 8];
     let n = std::fs::File::open(path)
         .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
         .unwrap_or(0);
-    head[..n].starts_with(PNG) || head[..n].starts_with(JPEG)
+    head[..n].to_vec()
 }
 
 fn header_size(path: &Path) -> Result<(u32, u32), IoError> {
