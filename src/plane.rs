@@ -138,16 +138,22 @@ impl Plane<f32> {
             }
             return;
         }
-        for (k, o) in out.iter_mut().enumerate().take(side * side) {
-            // The same arithmetic as `sample_bilinear`, position by position.
-            let (sx, sy) = at(k);
-            let (xi, yi) = (sx as usize, sy as usize);
-            let (fx, fy) = (sx - xi as f32, sy - yi as f32);
-            let i = yi * self.width + xi;
-            let d = &self.data[i..i + self.width + 2];
-            let top = d[0] * (1.0 - fx) + d[1] * fx;
-            let bottom = d[self.width] * (1.0 - fx) + d[self.width + 1] * fx;
-            *o = top * (1.0 - fy) + bottom * fy;
+        // The same arithmetic as `sample_bilinear`, position by position, walked row by row (no division
+        // per position to find it).
+        let w = self.width;
+        for (dy, row_out) in out.chunks_exact_mut(side).take(side).enumerate() {
+            let sy = (y + (dy as i64 - ri) as f64) as f32;
+            let yi = sy as usize;
+            let fy = sy - yi as f32;
+            let (top, bottom) = self.data[yi * w..(yi + 2) * w].split_at(w);
+            for (dx, o) in row_out.iter_mut().enumerate() {
+                let sx = (x + (dx as i64 - ri) as f64) as f32;
+                let xi = sx as usize;
+                let fx = sx - xi as f32;
+                let t = top[xi] * (1.0 - fx) + top[xi + 1] * fx;
+                let b = bottom[xi] * (1.0 - fx) + bottom[xi + 1] * fx;
+                *o = t * (1.0 - fy) + b * fy;
+            }
         }
     }
 

@@ -217,7 +217,19 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             )
         })
         .collect();
-    let total_points = input.frames.len() * (4 * n + cfg.body_points);
+    let frames = input.frames.len();
+    let total_points = frames * (4 * n + cfg.body_points);
+    // A frame's update reads only its own contours and those of frames k-1 and k+1, and is deterministic:
+    // when none of the three changed since the frame was last updated and that update moved nothing, it
+    // would move nothing again, so it is skipped (the same result, without the work). `version[k]` counts
+    // the updates of frame k that moved a point; `seen[k]` holds the versions of k-1, k, k+1 when frame k
+    // last moved nothing (`None` after it moved).
+    let mut version = vec![0u64; frames];
+    let mut seen: Vec<Option<[u64; 3]>> = vec![None; frames];
+    let around = |version: &[u64], k: usize| {
+        let at = |j: Option<usize>| j.and_then(|j| version.get(j)).copied().unwrap_or(0);
+        [at(k.checked_sub(1)), version[k], at(Some(k + 1))]
+    };
     let mut iterations = 0;
     for _ in 0..cfg.max_iterations {
         iterations += 1;
@@ -227,15 +239,25 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         // independent and run in parallel; the odd frames see the even ones already updated, as in the
         // paper's in-order sweep (a red-black ordering of the same Gauss-Seidel iteration).
         for parity in 0..2 {
-            let updated: Vec<(usize, FrameContours)> = (parity..input.frames.len())
-                .into_par_iter()
+            let todo: Vec<usize> = (parity..frames)
                 .step_by(2)
+                .filter(|&k| seen[k] != Some(around(&version, k)))
+                .collect();
+            let updated: Vec<(usize, FrameContours)> = todo
+                .into_par_iter()
                 .map(|k| (k, adapt_frame(input, cfg, &contours, &bodies, k)))
                 .collect();
             for (k, f) in updated {
-                contours[k] = f.legs;
-                bodies[k] = f.body;
-                moved += f.moved;
+                if f.moved > 0 {
+                    // Moved points change the frame's own contexts: it is updated again next time.
+                    version[k] += 1;
+                    contours[k] = f.legs;
+                    bodies[k] = f.body;
+                    moved += f.moved;
+                    seen[k] = None;
+                } else {
+                    seen[k] = Some(around(&version, k));
+                }
             }
         }
         if (moved as f64) < cfg.converged_fraction * total_points as f64 {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::angles::segment_direction;
 use crate::model::body2d::{
-    leg_joints, leg_outline, outline_level, outline_point, LegGeometry, LegWidths,
+    leg_joints, leg_outline, outline_level, LegGeometry, LegWidths, SegmentOutline,
 };
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
@@ -246,9 +246,9 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                 // The outline as `leg_outline` draws it, with the thigh's points summed once per thigh
                 // offset and only the shank's redone per knee offset.
                 let g = &input.geometry;
-                let term = |i: usize, a: DVec2, b: DVec2| {
+                let term = |i: usize, segment: &SegmentOutline| {
                     let (upper, u) = levels[i];
-                    let (f, bk) = outline_point(a, b, u, input.widths.along(upper, u), dir);
+                    let (f, bk) = segment.point(u, input.widths.along(upper, u));
                     vis[i].0 * f64::from(ev.sample(f)) + vis[i].1 * f64::from(ev.sample(bk))
                 };
                 let mut row = Vec::with_capacity(states.len());
@@ -256,11 +256,13 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                     let hip_deg = p.hip_deg + dh;
                     let knee = hip + g.thigh * segment_direction(hip_deg, dir);
                     let split = levels.iter().take_while(|l| l.0).count();
-                    let thigh: f64 = (0..split).map(|i| term(i, hip, knee)).sum();
+                    let thigh_outline = SegmentOutline::new(hip, knee, dir);
+                    let thigh: f64 = (0..split).map(|i| term(i, &thigh_outline)).sum();
                     for &dk in &states.b {
                         let knee_deg = (p.knee_deg + dk).max(0.0);
                         let ankle = knee + g.shank * segment_direction(hip_deg - knee_deg, dir);
-                        let e = (split..levels.len()).fold(thigh, |e, i| e + term(i, knee, ankle));
+                        let shank = SegmentOutline::new(knee, ankle, dir);
+                        let e = (split..levels.len()).fold(thigh, |e, i| e + term(i, &shank));
                         row.push(e / wsum / norm - cfg.prior * (dh * dh + 0.25 * dk * dk));
                     }
                 }

@@ -180,14 +180,36 @@ pub fn outline_level(k: usize, n: usize) -> (bool, f64) {
 
 /// Front and back outline points at fraction `u` along the segment `a -> b`, `w` wide.
 pub fn outline_point(a: DVec2, b: DVec2, u: f64, w: f64, direction: i8) -> (DVec2, DVec2) {
-    let axis = (b - a).normalize_or(DVec2::Y);
-    // Perpendicular pointing forward: the axis turned towards the walking direction.
-    let mut normal = DVec2::new(axis.y, -axis.x);
-    if normal.x * f64::from(direction.signum()) < 0.0 {
-        normal = -normal;
+    SegmentOutline::new(a, b, direction).point(u, w)
+}
+
+/// A leg segment `a -> b` with its forward normal worked out once, for the many outline points the model
+/// fit and the tracker take along one segment ([`outline_point`] point by point, the same arithmetic).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentOutline {
+    a: DVec2,
+    d: DVec2,
+    normal: DVec2,
+}
+
+impl SegmentOutline {
+    /// The segment from `a` to `b` of a walker going in `direction` (+1 left to right).
+    pub fn new(a: DVec2, b: DVec2, direction: i8) -> Self {
+        let d = b - a;
+        let axis = d.normalize_or(DVec2::Y);
+        // Perpendicular pointing forward: the axis turned towards the walking direction.
+        let mut normal = DVec2::new(axis.y, -axis.x);
+        if normal.x * f64::from(direction.signum()) < 0.0 {
+            normal = -normal;
+        }
+        Self { a, d, normal }
     }
-    let c = a + (b - a) * u;
-    (c + normal * (0.5 * w), c - normal * (0.5 * w))
+
+    /// Front and back outline points at fraction `u` along the segment, `w` wide.
+    pub fn point(&self, u: f64, w: f64) -> (DVec2, DVec2) {
+        let c = self.a + self.d * u;
+        (c + self.normal * (0.5 * w), c - self.normal * (0.5 * w))
+    }
 }
 
 #[cfg(test)]

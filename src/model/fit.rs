@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::body2d::{
-    hip_positions, leg_joints, leg_outline, outline_level, outline_point, LegGeometry, LegWidths,
+    hip_positions, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths, SegmentOutline,
 };
 use super::evidence::FrameEvidence;
 use super::normative::NormativeCurves;
@@ -268,27 +268,19 @@ impl<'a> Model<'a> {
                         DVec2::from_array(j.ankle),
                     );
                     let nn = n.max(4);
-                    let point = |i: usize, front: bool| {
-                        let (upper, u) = outline_level(i, nn);
-                        let (a, b) = if upper { (hip, knee) } else { (knee, ankle) };
-                        let (f, bk) = outline_point(a, b, u, self.widths.along(upper, u), dir);
-                        if front {
-                            f
-                        } else {
-                            bk
-                        }
-                    };
+                    let segments = [
+                        SegmentOutline::new(hip, knee, dir),
+                        SegmentOutline::new(knee, ankle, dir),
+                    ];
+                    let hidden = far.then(|| self.occlusion.far_at(pose.phase));
                     for side in [true, false] {
-                        for (i, p) in (0..nn).map(|i| (i, point(i, side))) {
-                            let vis = if far {
-                                self.occlusion.far_visibility(
-                                    pose.phase,
-                                    i as f64 / (n - 1) as f64,
-                                    side,
-                                )
-                            } else {
-                                1.0
-                            };
+                        for i in 0..nn {
+                            let (upper, u) = outline_level(i, nn);
+                            let (f, bk) =
+                                segments[usize::from(!upper)].point(u, self.widths.along(upper, u));
+                            let p = if side { f } else { bk };
+                            let vis = hidden
+                                .map_or(1.0, |h| h.visibility(i as f64 / (n - 1) as f64, side));
                             s += vis * f64::from(ev.sample(p));
                             w += vis;
                         }

@@ -162,22 +162,47 @@ impl Occlusion {
     /// Visibility of point `s` in [0, 1] (hip to ankle) on the front (`front = true`) or back contour of the
     /// far leg at its own phase `phase` (cycles), interpolated in both directions.
     pub fn far_visibility(&self, phase: f64, s: f64, front: bool) -> f64 {
-        let table = if front {
-            &self.far_front
-        } else {
-            &self.far_back
-        };
-        // u, v >= 0, so truncation is the floor (no libm call: this runs for every outline point scored).
+        self.far_at(phase).visibility(s, front)
+    }
+
+    /// The far leg's visibility at phase `phase` (cycles), for looking up many points of one pose
+    /// ([`Self::far_visibility`] with the phase's rows found once).
+    pub fn far_at(&self, phase: f64) -> FarVisibility<'_> {
+        // u >= 0, so truncation is the floor (no libm call).
         let u = phase.rem_euclid(1.0) * self.phases as f64;
         let (r0, fr) = (u as usize % self.phases, u - (u as usize) as f64);
-        let r1 = (r0 + 1) % self.phases;
-        let v = s.clamp(0.0, 1.0) * (self.points - 1) as f64;
+        FarVisibility {
+            occlusion: self,
+            r0,
+            r1: (r0 + 1) % self.phases,
+            fr,
+        }
+    }
+}
+
+/// [`Occlusion`] at one phase of the far leg: see [`Occlusion::far_at`].
+#[derive(Clone, Copy, Debug)]
+pub struct FarVisibility<'a> {
+    occlusion: &'a Occlusion,
+    r0: usize,
+    r1: usize,
+    fr: f64,
+}
+
+impl FarVisibility<'_> {
+    /// Visibility of point `s` in [0, 1] (hip to ankle) on the front (`front = true`) or back contour,
+    /// interpolated between the two phase rows and the two nearest points.
+    pub fn visibility(&self, s: f64, front: bool) -> f64 {
+        let o = self.occlusion;
+        let table = if front { &o.far_front } else { &o.far_back };
+        // v >= 0, so truncation is the floor (no libm call: this runs for every outline point scored).
+        let v = s.clamp(0.0, 1.0) * (o.points - 1) as f64;
         let (c0, fc) = (v as usize, v - (v as usize) as f64);
-        let c1 = (c0 + 1).min(self.points - 1);
-        let at = |r: usize, c: usize| table[r * self.points + c];
-        let top = at(r0, c0) * (1.0 - fc) + at(r0, c1) * fc;
-        let bottom = at(r1, c0) * (1.0 - fc) + at(r1, c1) * fc;
-        top * (1.0 - fr) + bottom * fr
+        let c1 = (c0 + 1).min(o.points - 1);
+        let at = |r: usize, c: usize| table[r * o.points + c];
+        let top = at(self.r0, c0) * (1.0 - fc) + at(self.r0, c1) * fc;
+        let bottom = at(self.r1, c0) * (1.0 - fc) + at(self.r1, c1) * fc;
+        top * (1.0 - self.fr) + bottom * self.fr
     }
 }
 
