@@ -144,7 +144,7 @@ pub fn run(
     progress(Stage::Global);
     let global = global::estimate(&edges, &cfg.global)?;
     progress(Stage::Model);
-    let gait = model::estimate(&edges, &global, &cfg.model)?;
+    let (gait, fit_evidence) = model::estimate_with_evidence(&edges, &global, &cfg.model)?;
 
     let curves = NormativeCurves::embedded();
     let mut m = Model::new(
@@ -154,10 +154,7 @@ pub fn run(
         &gait.track,
     );
     m.widths = gait.leg_widths_px;
-    let (evidence, fit_evidence) = rayon::join(
-        || model::track_evidence(&edges, &gait.track, SNAKE_BLUR),
-        || model::track_evidence(&edges, &gait.track, model::FIT_BLUR),
-    );
+    let evidence = model::track_evidence(&edges, &gait.track, SNAKE_BLUR);
     fn input<'a>(
         evidence: &'a [crate::model::evidence::FrameEvidence],
         frames: &'a [RigidFrame],

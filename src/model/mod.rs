@@ -293,6 +293,19 @@ pub fn estimate(
     global: &GlobalMotion,
     cfg: &ModelConfig,
 ) -> Result<GaitFit, ModelError> {
+    estimate_with_evidence(edges, global, cfg).map(|(fit, _)| fit)
+}
+
+/// [`estimate`], also returning the evidence it fitted to over the fit's frames ([`GaitFit::track`]):
+/// [`track_evidence`] at [`FIT_BLUR`], which later stages need again.
+///
+/// # Errors
+/// If fewer frames than one gait cycle are in view.
+pub fn estimate_with_evidence(
+    edges: &MotionEdges,
+    global: &GlobalMotion,
+    cfg: &ModelConfig,
+) -> Result<(GaitFit, Vec<FrameEvidence>), ModelError> {
     let curves = NormativeCurves::embedded();
     let track = track(global);
     if (track.frames.len() as f64) < track.period_frames {
@@ -302,12 +315,35 @@ pub fn estimate(
         });
     }
     let occlusion = Occlusion::build(&curves, &cfg.proportions, &cfg.occlusion);
-    let evidence = track_evidence(edges, &track, FIT_BLUR);
+    // The global box holds the legs at full spread, so it leaves the frame before the walker does: the
+    // result covers every frame where the body could be in view (`wide`, chosen below once the model is
+    // fitted). Its evidence is built once; the fit uses the in-view run inside it (crops depend only on the
+    // frame, so they are the same), built apart only if the in-view frames are not one run of `wide`'s.
+    let (w, hgt) = (edges.info.width as f64, edges.info.height as f64);
+    let h = track.height_px;
+    let near = |f: &crate::global::GlobalFrame| {
+        f.pelvis_px[0] >= ARM_REACH * h && f.pelvis_px[0] <= w - ARM_REACH * h
+    };
+    let wide = track_where(global, |f| f.in_view || near(f));
+    let wide_evidence = track_evidence(edges, &wide, FIT_BLUR);
+    let run = wide
+        .frames
+        .iter()
+        .position(|&f| Some(&f) == track.frames.first())
+        .filter(|&start| wide.frames.get(start..start + track.frames.len()) == Some(&track.frames));
+    let apart;
+    let evidence: &[FrameEvidence] = match run {
+        Some(start) => &wide_evidence[start..start + track.frames.len()],
+        None => {
+            apart = track_evidence(edges, &track, FIT_BLUR);
+            &apart
+        }
+    };
     let mut model = Model::new(&curves, &cfg.proportions, &occlusion, &track);
     // Leg widths from the unsmoothed edges (cropped while the first fit runs), then a refinement with the
     // measured widths.
     let (first, raw) = rayon::join(
-        || fit::fit(&model, &evidence, &cfg.fit),
+        || fit::fit(&model, evidence, &cfg.fit),
         || track_evidence(edges, &track, 0.0),
     );
     let (widths, hough_frames) = hough_widths(&model, &first.params, &raw, &cfg.hough);
@@ -315,11 +351,11 @@ pub fn estimate(
     model.widths = widths;
     // Fit again from scratch with the measured widths: with clothes much wider than the bare-leg prior
     // (wide trousers) the first fit can lock onto the wrong edges, and a refinement from it would stay there.
-    let second = fit::fit(&model, &evidence, &cfg.fit);
-    let rigid = if second.score >= model.score(&first.params, &evidence, &cfg.fit) {
+    let second = fit::fit(&model, evidence, &cfg.fit);
+    let rigid = if second.score >= model.score(&first.params, evidence, &cfg.fit) {
         second
     } else {
-        let (score, params) = fit::refine(&model, &evidence, &cfg.fit, first.params);
+        let (score, params) = fit::refine(&model, evidence, &cfg.fit, first.params);
         RigidFit {
             params,
             score,
@@ -328,15 +364,8 @@ pub fn estimate(
     };
     let params = rigid.params;
     let near_leg = model.near_leg();
-    // The global box holds the legs at full spread, so it leaves the frame before the walker does. Pose the
-    // fitted model on every frame where the body could be in view and keep those where it is: every joint
+    // Pose the fitted model on every frame of `wide` and keep those where the body is in view: every joint
     // of both legs, the head and the arms' reach inside the image.
-    let (w, hgt) = (edges.info.width as f64, edges.info.height as f64);
-    let h = track.height_px;
-    let near = |f: &crate::global::GlobalFrame| {
-        f.pelvis_px[0] >= ARM_REACH * h && f.pelvis_px[0] <= w - ARM_REACH * h
-    };
-    let wide = track_where(global, |f| f.in_view || near(f));
     let mut wide_model = Model::new(&curves, &cfg.proportions, &occlusion, &wide);
     wide_model.widths = widths;
     let posed: Vec<RigidFrame> = (0..wide.frames.len())
@@ -389,14 +418,23 @@ pub fn estimate(
             needed: track.period_frames,
         });
     }
-    Ok(GaitFit {
-        rigid,
-        frames,
-        leg_widths_px: widths,
-        hough_frames,
-        occlusion,
-        near_leg,
-        labelling: Labelling::default(),
-        track,
-    })
+    let evidence = wide_evidence
+        .into_iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(e, _)| e)
+        .collect();
+    Ok((
+        GaitFit {
+            rigid,
+            frames,
+            leg_widths_px: widths,
+            hough_frames,
+            occlusion,
+            near_leg,
+            labelling: Labelling::default(),
+            track,
+        },
+        evidence,
+    ))
 }

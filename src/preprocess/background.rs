@@ -170,6 +170,15 @@ pub fn key_backgrounds(frames: &[Plane<u8>], grid: &KeyGrid) -> Vec<Plane<u8>> {
             || RowMedian::new(width),
             |state, y| {
                 state.reset();
+                // Start each pixel's median pointer at its value in the first window's middle frame, not
+                // at 0: the adds below count the samples under the pointer, and the first settle then only
+                // walks from there to the median (a few bins where the pixel is background) instead of up
+                // from black (about 130 bins a pixel, most of this function's work).
+                let middle = (lo0..=hi0)
+                    .filter(|&t| grid.used(t))
+                    .nth(usize::from(ranks[0]))
+                    .unwrap_or(lo0);
+                state.median.copy_from_slice(frames[middle].row(y));
                 let mut out = vec![0u8; keys * width];
                 for t in (lo0..=hi0).filter(|&t| grid.used(t)) {
                     state.add(frames[t].row(y));
