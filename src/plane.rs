@@ -143,13 +143,14 @@ impl Plane<f32> {
         let w = self.width;
         for (dy, row_out) in out.chunks_exact_mut(side).take(side).enumerate() {
             let sy = (y + (dy as i64 - ri) as f64) as f32;
-            let yi = sy as usize;
-            let fy = sy - yi as f32;
+            // Inside the plane, so the cheaper conversion through i32 is exact.
+            let yt = sy as i32;
+            let (yi, fy) = (yt as usize, sy - yt as f32);
             let (top, bottom) = self.data[yi * w..(yi + 2) * w].split_at(w);
             for (dx, o) in row_out.iter_mut().enumerate() {
                 let sx = (x + (dx as i64 - ri) as f64) as f32;
-                let xi = sx as usize;
-                let fx = sx - xi as f32;
+                let xt = sx as i32;
+                let (xi, fx) = (xt as usize, sx - xt as f32);
                 let t = top[xi] * (1.0 - fx) + top[xi + 1] * fx;
                 let b = bottom[xi] * (1.0 - fx) + bottom[xi + 1] * fx;
                 *o = t * (1.0 - fy) + b * fy;
@@ -163,9 +164,11 @@ impl Plane<f32> {
         if !(x >= 0.0 && y >= 0.0) {
             return 0.0;
         }
-        // Truncation is the floor for x, y >= 0 (and `as` saturates on huge values), without libm's floorf.
-        let (xi, yi) = (x as usize, y as usize);
-        let (x0, y0) = (xi as f32, yi as f32);
+        // Truncation is the floor for x, y >= 0, without libm's floorf. Through i32, whose conversion is a
+        // few instructions where usize's is a dozen: huge values saturate to i32::MAX, outside any plane.
+        let (xt, yt) = (x as i32, y as i32);
+        let (x0, y0) = (xt as f32, yt as f32);
+        let (xi, yi) = (xt as usize, yt as usize);
         if xi >= self.width.saturating_sub(1) || yi >= self.height.saturating_sub(1) {
             return self.get(xi, yi).unwrap_or(0.0);
         }
