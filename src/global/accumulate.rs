@@ -5,6 +5,10 @@
 //! the first pass). The paper writes `v(N/2 − t)` with `v = −u` and `t_ref = N/2`: the same sum. Rows are
 //! accumulated in parallel bands; each frame adds four weighted source row slices into each output row, so
 //! nothing is indexed per pixel.
+//!
+//! Moving edges are zero away from moving things (a walker is a few tenths of the frame's width), so a frame
+//! may come with its [`row_spans`]: each row then adds only the columns its non-zero source pixels reach. The
+//! sum is the same (the skipped pixels would add zeros).
 
 use rayon::prelude::*;
 
@@ -22,6 +26,50 @@ pub struct Shifted<'a, T> {
     pub dx: f32,
     /// Vertical sampling offset, px (source y = output y + `dy`).
     pub dy: f32,
+    /// The plane's [`row_spans`], if known: only those columns are added.
+    pub spans: Option<&'a [Span]>,
+}
+
+/// Columns `[lo, hi)` of one row that hold all its non-zero values (`lo == hi`: none).
+pub type Span = (usize, usize);
+
+/// Elements tested together when looking for a row's first and last non-zero value (a block's test is an
+/// OR over the block, which vectorises).
+const SPAN_BLOCK: usize = 32;
+
+/// Per row of `p`, the columns `[lo, hi)` between its first and last non-zero value (`(0, 0)` for a row of
+/// zeros).
+pub fn row_spans<T: Copy + PartialEq + Default>(p: &Plane<T>) -> Vec<Span> {
+    let zero = T::default();
+    let block_nonzero = |b: &[T]| b.iter().fold(false, |any, &v| any | (v != zero));
+    p.rows()
+        .map(|row| {
+            let Some(first) = row.chunks(SPAN_BLOCK).position(block_nonzero) else {
+                return (0, 0);
+            };
+            let lo = first * SPAN_BLOCK
+                + row[first * SPAN_BLOCK..]
+                    .iter()
+                    .position(|&v| v != zero)
+                    .unwrap_or(0);
+            let last = row.rchunks(SPAN_BLOCK).position(block_nonzero).unwrap_or(0);
+            let end = row.len() - last * SPAN_BLOCK;
+            let hi = row[..end]
+                .iter()
+                .rposition(|&v| v != zero)
+                .map_or(lo, |i| i + 1);
+            (lo, hi)
+        })
+        .collect()
+}
+
+/// The smallest span holding both `a` and `b`.
+fn union(a: Span, b: Span) -> Span {
+    match (a.0 < a.1, b.0 < b.1) {
+        (false, _) => b,
+        (_, false) => a,
+        _ => (a.0.min(b.0), a.1.max(b.1)),
+    }
 }
 
 /// Box-downsamples a plane by the integer `factor` (mean of `factor²` pixels; partial blocks dropped).
@@ -79,9 +127,6 @@ fn add_frame<T: Copy + Into<f32>>(f: &Shifted<'_, T>, y0: usize, chunk: &mut [f3
     if xb <= xa {
         return;
     }
-    let (xa, xb) = (xa as usize, xb as usize);
-    let sa = (xa as isize + kx) as usize;
-    let n = xb - xa;
     let w = [
         (1.0 - fx) * (1.0 - fy),
         fx * (1.0 - fy),
@@ -93,10 +138,33 @@ fn add_frame<T: Copy + Into<f32>>(f: &Shifted<'_, T>, y0: usize, chunk: &mut [f3
         if ys < 0 || ys >= sh {
             continue;
         }
+        let two_rows = ys + 1 < sh && fy > 0.0;
+        let (xa, xb) = match f.spans {
+            None => (xa, xb),
+            Some(spans) => {
+                let s = spans[ys as usize];
+                let (lo, hi) = if two_rows {
+                    union(s, spans[ys as usize + 1])
+                } else {
+                    s
+                };
+                if lo >= hi {
+                    continue;
+                }
+                // Output x reads source columns x+kx and x+kx+1: one of them is in [lo, hi).
+                (xa.max(lo as isize - 1 - kx), xb.min(hi as isize - kx))
+            }
+        };
+        if xb <= xa {
+            continue;
+        }
+        let (xa, xb) = (xa as usize, xb as usize);
+        let sa = (xa as isize + kx) as usize;
+        let n = xb - xa;
         let top = f.plane.row(ys as usize);
         let dst = &mut dst[xa..xb];
         let (t0, t1) = (&top[sa..sa + n], &top[sa + 1..sa + 1 + n]);
-        if ys + 1 < sh && fy > 0.0 {
+        if two_rows {
             let bot = f.plane.row(ys as usize + 1);
             let (b0, b1) = (&bot[sa..sa + n], &bot[sa + 1..sa + 1 + n]);
             for ((((d, &a0), &a1), &c0), &c1) in dst.iter_mut().zip(t0).zip(t1).zip(b0).zip(b1) {
@@ -148,6 +216,7 @@ mod tests {
                     plane,
                     dx: u * (t as f32 - t_ref),
                     dy: 0.0,
+                    spans: None,
                 })
                 .collect();
             let a = accumulate(&items, 64, 8);
@@ -174,6 +243,7 @@ mod tests {
                 plane: &p,
                 dx: 0.0,
                 dy: 1.5,
+                spans: None,
             }],
             4,
             4,
@@ -183,5 +253,62 @@ mod tests {
         let d = downsample(&p, 2);
         assert_eq!((d.width(), d.height()), (2, 2));
         assert!((d.get(0, 1).unwrap() - 4.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn row_spans_bound_the_non_zero_values() {
+        let mut p = Plane::<u8>::new(100, 4);
+        p.row_mut(1)[0] = 1;
+        p.row_mut(2)[40] = 3;
+        p.row_mut(2)[71] = 2;
+        p.row_mut(3)[99] = 9;
+        assert_eq!(row_spans(&p), vec![(0, 0), (0, 1), (40, 72), (99, 100)]);
+    }
+
+    /// Sparse frames (a few blobs on zeros) at random sub-pixel shifts: adding only the spans gives the same
+    /// plane, bit for bit, as adding every pixel.
+    #[test]
+    fn spans_change_nothing() {
+        let (w, h) = (57, 23);
+        let mut s = 987_654_321u32;
+        let mut next = || {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            s >> 8
+        };
+        let frames: Vec<Plane<f32>> = (0..12)
+            .map(|_| {
+                let mut p = Plane::<f32>::new(w, h);
+                for _ in 0..6 {
+                    let (x, y) = (next() as usize % w, next() as usize % h);
+                    p.row_mut(y)[x] = (next() % 1000) as f32 / 7.0;
+                }
+                p
+            })
+            .collect();
+        let spans: Vec<Vec<Span>> = frames.iter().map(row_spans).collect();
+        let shifts: Vec<(f32, f32)> = (0..frames.len())
+            .map(|_| {
+                let r = |n: u32| (n % 4000) as f32 / 100.0 - 20.0;
+                (r(next()), r(next()) * 0.5)
+            })
+            .collect();
+        let items = |with: bool| -> Vec<Shifted<'_, f32>> {
+            frames
+                .iter()
+                .zip(&spans)
+                .zip(&shifts)
+                .map(|((plane, sp), &(dx, dy))| Shifted {
+                    plane,
+                    dx,
+                    dy,
+                    spans: with.then_some(sp.as_slice()),
+                })
+                .collect()
+        };
+        let dense = accumulate(&items(false), w, h);
+        let sparse = accumulate(&items(true), w, h);
+        assert!(dense.as_slice().iter().any(|&v| v > 0.0));
+        let bits = |p: &Plane<f32>| p.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dense), bits(&sparse));
     }
 }

@@ -45,7 +45,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-pub use accumulate::{accumulate, downsample, energy, Shifted};
+pub use accumulate::{accumulate, downsample, energy, row_spans, Shifted, Span};
 pub use period::{step_period, step_period_masked, PeriodIssue, StepPeriod};
 pub use shape::{
     fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
@@ -515,9 +515,11 @@ fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
     Ok(())
 }
 
-/// Per-frame x shifts `a + u (t − t_ref)` and y shifts, as accumulation items.
+/// Per-frame x shifts `a + u (t − t_ref)` and y shifts, as accumulation items, with the frames' row spans
+/// (`spans[t]`, see [`accumulate::row_spans`]).
 fn shifted<'a, T>(
     frames: &'a [Plane<T>],
+    spans: &'a [Vec<Span>],
     u: f64,
     a: f64,
     t_ref: f64,
@@ -531,6 +533,7 @@ fn shifted<'a, T>(
             plane,
             dx: ((a + u * (t as f64 - t_ref)) / scale) as f32,
             dy: dy.map_or(0.0, |d| (d[t] / scale) as f32),
+            spans: spans.get(t).map(Vec::as_slice),
         })
         .collect()
 }
@@ -787,6 +790,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
 
     // 2. Eq. 1 on downsampled edges for each candidate: refine, measure, score the shape.
     let down: Vec<Plane<f32>> = frames.par_iter().map(|f| downsample(f, factor)).collect();
+    let down_spans: Vec<Vec<Span>> = down.par_iter().map(row_spans).collect();
     // Refinement uses at most ~75 frames spread over the whole sequence: the time span, not the count, sets
     // the velocity resolution.
     let stride = (n / 75).max(1);
@@ -806,6 +810,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
             let t_ref = reference_frame(x0, c.velocity, w, n);
             let mut s = velocity::Search::start(
                 &down,
+                &down_spans,
                 factor,
                 stride,
                 t_ref,
@@ -850,7 +855,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         }
         let acc = remove_row_background(&scaled(
             accumulate(
-                &shifted(&down, u, 0.0, t_ref, factor as f64, None),
+                &shifted(&down, &down_spans, u, 0.0, t_ref, factor as f64, None),
                 down[0].width(),
                 down[0].height(),
             ),
@@ -935,8 +940,13 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
 
     // 3. Full-resolution accumulation, head-and-torso template, tracking, velocity line.
     let inv_n = 1.0 / n as f32;
+    let spans: Vec<Vec<Span>> = frames.par_iter().map(row_spans).collect();
     let acc1 = remove_row_background(&scaled(
-        accumulate(&shifted(frames, u_coarse, 0.0, t_ref, 1.0, None), w, h),
+        accumulate(
+            &shifted(frames, &spans, u_coarse, 0.0, t_ref, 1.0, None),
+            w,
+            h,
+        ),
         inv_n,
     ));
     let b1 = measure_body(&acc1, evals[ci].centre_x).ok_or(GlobalError::NoWalker {
@@ -1220,7 +1230,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     // 7. Second accumulation with dy: head top and ellipses from it; the floor from the first (the feet do
     //    not oscillate with the torso).
     let acc2 = remove_row_background(&scaled(
-        accumulate(&shifted(frames, u, a, t_ref, 1.0, Some(&dy)), w, h),
+        accumulate(&shifted(frames, &spans, u, a, t_ref, 1.0, Some(&dy)), w, h),
         inv_n,
     ));
     let b2 = measure_body(&acc2, b1.centre_x).unwrap_or(b1);

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
 
-use super::accumulate::{accumulate, energy, Shifted};
+use super::accumulate::{accumulate, energy, Shifted, Span};
 use crate::plane::Plane;
 
 /// Band x column projections of every frame.
@@ -256,7 +256,7 @@ pub fn refine(
     grid: usize,
     iterations: usize,
 ) -> Refined {
-    let mut s = Search::start(frames, factor, stride, t_ref, range, grid);
+    let mut s = Search::start(frames, &[], factor, stride, t_ref, range, grid);
     s.step(iterations);
     s.result()
 }
@@ -266,6 +266,8 @@ pub fn refine(
 #[derive(Clone, Debug)]
 pub struct Search<'a> {
     frames: &'a [Plane<f32>],
+    /// The frames' row spans (empty: not known, every pixel is added).
+    spans: &'a [Vec<Span>],
     factor: usize,
     stride: usize,
     t_ref: f64,
@@ -277,9 +279,11 @@ pub struct Search<'a> {
 }
 
 impl<'a> Search<'a> {
-    /// The grid stage of [`refine`] and the first two golden-section points.
+    /// The grid stage of [`refine`] and the first two golden-section points. `spans` are the frames'
+    /// [`row_spans`](super::accumulate::row_spans), or empty.
     pub fn start(
         frames: &'a [Plane<f32>],
+        spans: &'a [Vec<Span>],
         factor: usize,
         stride: usize,
         t_ref: f64,
@@ -288,6 +292,7 @@ impl<'a> Search<'a> {
     ) -> Self {
         let mut s = Self {
             frames,
+            spans,
             factor,
             stride,
             t_ref,
@@ -327,6 +332,7 @@ impl<'a> Search<'a> {
                 plane,
                 dx: (u * (t as f64 - self.t_ref) / self.factor as f64) as f32,
                 dy: 0.0,
+                spans: self.spans.get(t).map(Vec::as_slice),
             })
             .collect();
         energy(&accumulate(&items, w, h))
