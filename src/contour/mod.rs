@@ -219,17 +219,8 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         .collect();
     let frames = input.frames.len();
     let total_points = frames * (4 * n + cfg.body_points);
-    // A frame's update reads only its own contours and those of frames k-1 and k+1, and is deterministic:
-    // when none of the three changed since the frame was last updated and that update moved nothing, it
-    // would move nothing again, so it is skipped (the same result, without the work). `version[k]` counts
-    // the updates of frame k that moved a point; `seen[k]` holds the versions of k-1, k, k+1 when frame k
-    // last moved nothing (`None` after it moved).
-    let mut version = vec![0u64; frames];
-    let mut seen: Vec<Option<[u64; 3]>> = vec![None; frames];
-    let around = |version: &[u64], k: usize| {
-        let at = |j: Option<usize>| j.and_then(|j| version.get(j)).copied().unwrap_or(0);
-        [at(k.checked_sub(1)), version[k], at(Some(k + 1))]
-    };
+    // Which contours need updating (see `Versions`): at first all of them.
+    let mut versions = vec![Versions::default(); frames];
     let mut iterations = 0;
     for _ in 0..cfg.max_iterations {
         iterations += 1;
@@ -239,25 +230,22 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         // independent and run in parallel; the odd frames see the even ones already updated, as in the
         // paper's in-order sweep (a red-black ordering of the same Gauss-Seidel iteration).
         for parity in 0..2 {
-            let todo: Vec<usize> = (parity..frames)
-                .step_by(2)
-                .filter(|&k| seen[k] != Some(around(&version, k)))
-                .collect();
-            let updated: Vec<(usize, FrameContours)> = todo
+            let updated: Vec<(usize, FrameContours)> = (parity..frames)
                 .into_par_iter()
-                .map(|k| (k, adapt_frame(input, cfg, &contours, &bodies, k)))
+                .step_by(2)
+                .map(|k| (k, adapt_frame(input, cfg, &contours, &bodies, &versions, k)))
                 .collect();
             for (k, f) in updated {
-                if f.moved > 0 {
-                    // Moved points change the frame's own contexts: it is updated again next time.
-                    version[k] += 1;
-                    contours[k] = f.legs;
-                    bodies[k] = f.body;
-                    moved += f.moved;
-                    seen[k] = None;
-                } else {
-                    seen[k] = Some(around(&version, k));
+                for (c, leg) in f.legs.into_iter().enumerate() {
+                    if let Some(leg) = leg {
+                        contours[k][c] = leg;
+                    }
                 }
+                if let Some(body) = f.body {
+                    bodies[k] = body;
+                }
+                versions[k] = f.versions;
+                moved += f.moved;
             }
         }
         if (moved as f64) < cfg.converged_fraction * total_points as f64 {
@@ -300,14 +288,45 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         .collect()
 }
 
-/// One frame's contours after a snake iteration.
+/// One frame's contours after a snake iteration: those that moved (`None`: unchanged).
 struct FrameContours {
     /// Left front, left back, right front, right back.
-    legs: [Vec<DVec2>; 4],
+    legs: [Option<Vec<DVec2>>; 4],
     /// Upper-body outline.
-    body: Vec<DVec2>,
+    body: Option<Vec<DVec2>>,
+    /// The frame's contour versions after the iteration.
+    versions: Versions,
     /// Points that moved.
     moved: usize,
+}
+
+/// What one frame's contours were last updated from, so that an update that would change nothing is
+/// skipped (the same result, without the work).
+///
+/// A contour's update is deterministic and reads only its own points, its partner on the other side of the
+/// same leg (legs only) and the same contour in frames k-1 and k+1. When none of these changed since its
+/// last update and that update moved nothing, it would move nothing again. Contours are numbered as
+/// [`FrameContours::legs`], the body last.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Versions {
+    /// Updates of each contour that moved a point.
+    moved: [u64; 5],
+    /// For each contour, the versions of what its last update read (`[k-1, k, k+1, partner]`) if that
+    /// update moved nothing; `None` after it moved (its own points changed, so it runs again).
+    still: [Option<[u64; 4]>; 5],
+}
+
+impl Versions {
+    /// The versions contour `c` of a frame (`self`) reads, its neighbours' being `prev` and `next`.
+    fn inputs(&self, c: usize, prev: Option<&Self>, next: Option<&Self>) -> [u64; 4] {
+        let partner = if c < 4 { self.moved[c ^ 1] } else { 0 };
+        [
+            prev.map_or(0, |v| v.moved[c]),
+            self.moved[c],
+            next.map_or(0, |v| v.moved[c]),
+            partner,
+        ]
+    }
 }
 
 /// One snake iteration on frame `k`'s leg contours and body outline, with the neighbouring frames'
@@ -317,6 +336,7 @@ fn adapt_frame(
     cfg: &ContourConfig,
     contours: &[[Vec<DVec2>; 4]],
     bodies: &[Vec<DVec2>],
+    versions: &[Versions],
     k: usize,
 ) -> FrameContours {
     let n = cfg.points_per_side;
@@ -328,48 +348,78 @@ fn adapt_frame(
     let f = &input.frames[k];
     let o = offset(ev);
     let mut moved = 0;
-    let mut legs_k = contours[k].clone();
+    let mut v = versions[k];
+    let (v_prev, v_next) = (
+        has_prev.then(|| &versions[k - 1]),
+        has_next.then(|| &versions[k + 1]),
+    );
+    // Runs contour `c`'s update unless what it reads is unchanged since an update that moved nothing;
+    // returns the moved contour.
+    let mut update = |c: usize, v: &mut Versions, run: &mut dyn FnMut() -> (usize, Vec<DVec2>)| {
+        let inputs = v.inputs(c, v_prev, v_next);
+        if v.still[c] == Some(inputs) {
+            return None;
+        }
+        let (m, pts) = run();
+        if m == 0 {
+            v.still[c] = Some(inputs);
+            return None;
+        }
+        moved += m;
+        v.moved[c] += 1;
+        v.still[c] = None;
+        Some(pts.iter().map(|p| *p + o).collect())
+    };
+    let mut legs: [Option<Vec<DVec2>>; 4] = Default::default();
     for (li, leg) in [Leg::Left, Leg::Right].iter().enumerate() {
         let far = *leg != input.near;
         let phase = leg_of(f, *leg).phase;
         for side in 0..2 {
             let ci = 2 * li + side;
-            let partner = &legs_k[2 * li + (1 - side)];
+            let pi = 2 * li + (1 - side);
+            // The partner as it is now: the front's update comes first and the back sees it.
+            let partner = legs[pi].clone().unwrap_or_else(|| contours[k][pi].clone());
             let prev = has_prev.then(|| &contours[k - 1][ci]);
             let next = has_next.then(|| &contours[k + 1][ci]);
-            let mut pts: Vec<DVec2> = legs_k[ci].iter().map(|p| *p - o).collect();
-            moved += iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
-                let s = i as f64 / (n - 1) as f64;
-                PointContext {
-                    image: &ev.plane,
-                    image_max: ev.max,
-                    temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
-                    occlusion: if far {
-                        input.occlusion.far_visibility(phase, s, side == 0)
-                    } else {
-                        1.0
-                    },
-                    side: Some((partner[i] - o, input.widths.at(s))),
-                }
+            legs[ci] = update(ci, &mut v, &mut || {
+                let mut pts: Vec<DVec2> = contours[k][ci].iter().map(|p| *p - o).collect();
+                let m = iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
+                    let s = i as f64 / (n - 1) as f64;
+                    PointContext {
+                        image: &ev.plane,
+                        image_max: ev.max,
+                        temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
+                        occlusion: if far {
+                            input.occlusion.far_visibility(phase, s, side == 0)
+                        } else {
+                            1.0
+                        },
+                        side: Some((partner[i] - o, input.widths.at(s))),
+                    }
+                });
+                (m, pts)
             });
-            legs_k[ci] = pts.iter().map(|p| *p + o).collect();
         }
     }
     let prev = has_prev.then(|| &bodies[k - 1]);
     let next = has_next.then(|| &bodies[k + 1]);
-    let mut pts: Vec<DVec2> = bodies[k].iter().map(|p| *p - o).collect();
-    moved += iterate(&mut pts, Topology::Closed, &cfg.body_weights, |i, _| {
-        PointContext {
-            image: &ev.plane,
-            image_max: ev.max,
-            temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
-            occlusion: 1.0,
-            side: None,
-        }
+    let body = update(4, &mut v, &mut || {
+        let mut pts: Vec<DVec2> = bodies[k].iter().map(|p| *p - o).collect();
+        let m = iterate(&mut pts, Topology::Closed, &cfg.body_weights, |i, _| {
+            PointContext {
+                image: &ev.plane,
+                image_max: ev.max,
+                temporal: [prev.map(|p| p[i] - o), next.map(|p| p[i] - o)],
+                occlusion: 1.0,
+                side: None,
+            }
+        });
+        (m, pts)
     });
     FrameContours {
-        legs: legs_k,
-        body: pts.iter().map(|p| *p + o).collect(),
+        legs,
+        body,
+        versions: v,
         moved,
     }
 }
