@@ -102,24 +102,39 @@ pub fn iterate<'a>(
         / segments as f64;
     let r = w.radius;
     let side = (2 * r + 1) as usize;
-    let mut cand = Vec::with_capacity(side * side);
-    let mut terms = vec![[0.0f64; 5]; side * side];
-    let mut image = vec![0.0f32; side * side];
+    // Neighbourhoods up to 5x5 (radius 2) live on the stack; larger ones on the heap.
+    const STACK: usize = 25;
+    let (mut cand_s, mut terms_s, mut image_s) =
+        ([DVec2::ZERO; STACK], [[0.0f64; 5]; STACK], [0.0f32; STACK]);
+    let (mut cand_h, mut terms_h, mut image_h) = (Vec::new(), Vec::new(), Vec::new());
+    let (cand, terms, image): (&mut [DVec2], &mut [[f64; 5]], &mut [f32]) = if side * side <= STACK
+    {
+        (
+            &mut cand_s[..side * side],
+            &mut terms_s[..side * side],
+            &mut image_s[..side * side],
+        )
+    } else {
+        cand_h.resize(side * side, DVec2::ZERO);
+        terms_h.resize(side * side, [0.0; 5]);
+        image_h.resize(side * side, 0.0);
+        (&mut cand_h[..], &mut terms_h[..], &mut image_h[..])
+    };
     let mut moved = 0;
     for i in 0..n {
         let ctx = context(i, points);
         let v = points[i];
-        cand.clear();
-        for dy in -r..=r {
-            for dx in -r..=r {
-                cand.push(v + DVec2::new(f64::from(dx), f64::from(dy)));
-            }
+        let offsets = (-r..=r).flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)));
+        for (c, (dx, dy)) in cand.iter_mut().zip(offsets) {
+            *c = v + DVec2::new(f64::from(dx), f64::from(dy));
         }
         ctx.image
-            .sample_bilinear_grid(v.x, v.y, r.unsigned_abs() as usize, &mut image);
+            .sample_bilinear_grid(v.x, v.y, r.unsigned_abs() as usize, image);
         let prev = (i > 0 || closed).then(|| points[(i + n - 1) % n]);
         let next = (i + 1 < n || closed).then(|| points[(i + 1) % n]);
         let (mut imin, mut imax) = (f64::MAX, f64::MIN);
+        // Largest continuity, curvature, temporal and side terms (for their normalisation).
+        let (mut mc, mut mk, mut mt, mut ms) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for (k, &p) in cand.iter().enumerate() {
             let cont = match (prev, next) {
                 (Some(a), _) => (mean_spacing - (p - a).length()).abs(),
@@ -143,9 +158,9 @@ pub fn iterate<'a>(
                 .side
                 .map_or(0.0, |(u, width)| (width - (p - u).length()).abs());
             terms[k] = [cont, curv, temp, img, s];
+            (mc, mk, mt, ms) = (mc.max(cont), mk.max(curv), mt.max(temp), ms.max(s));
         }
-        let max_of = |j: usize| terms.iter().map(|t| t[j]).fold(0.0f64, f64::max).max(1e-12);
-        let (mc, mk, mt, ms) = (max_of(0), max_of(1), max_of(2), max_of(4));
+        let (mc, mk, mt, ms) = (mc.max(1e-12), mk.max(1e-12), mt.max(1e-12), ms.max(1e-12));
         let floor = w.image_floor * f64::from(ctx.image_max.max(1e-6));
         let span = (imax - imin).max(floor);
         let mut best = (f64::MAX, 0usize);
