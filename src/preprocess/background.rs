@@ -74,7 +74,12 @@ impl KeyGrid {
     }
 }
 
-/// Per-pixel running median state for one row.
+/// Pixels whose histograms are updated together: 64 histograms of 256 `u16` counts are 32 KB, inside a
+/// 48 KB L1 data cache, where a whole 720-pixel row's (368 KB) only fits L2. Measured at 720x576, 100
+/// frames: the histogram updates took 12 % of the whole capture with whole rows.
+const TILE: usize = 64;
+
+/// Per-pixel running median state for one tile of a row.
 struct RowMedian {
     hist: Vec<u16>,
     median: Vec<u8>,
@@ -164,40 +169,45 @@ pub fn key_backgrounds(frames: &[Plane<u8>], grid: &KeyGrid) -> Vec<Plane<u8>> {
         .map(|&(lo, hi)| (((lo..=hi).filter(|&t| grid.used(t)).count() - 1) / 2) as u16)
         .collect();
     // One buffer per row: the row of every key background, key-major.
+    let middle = (lo0..=hi0)
+        .filter(|&t| grid.used(t))
+        .nth(usize::from(ranks[0]))
+        .unwrap_or(lo0);
     let rows: Vec<Vec<u8>> = (0..height)
         .into_par_iter()
         .map_init(
-            || RowMedian::new(width),
+            || RowMedian::new(TILE.min(width)),
             |state, y| {
-                state.reset();
-                // Start each pixel's median pointer at its value in the first window's middle frame, not
-                // at 0: the adds below count the samples under the pointer, and the first settle then only
-                // walks from there to the median (a few bins where the pixel is background) instead of up
-                // from black (about 130 bins a pixel, most of this function's work).
-                let middle = (lo0..=hi0)
-                    .filter(|&t| grid.used(t))
-                    .nth(usize::from(ranks[0]))
-                    .unwrap_or(lo0);
-                state.median.copy_from_slice(frames[middle].row(y));
                 let mut out = vec![0u8; keys * width];
-                for t in (lo0..=hi0).filter(|&t| grid.used(t)) {
-                    state.add(frames[t].row(y));
-                }
-                let (mut lo, mut hi) = (lo0, hi0);
-                for (k, &(wlo, whi)) in grid.windows.iter().enumerate() {
-                    while hi < whi {
-                        hi += 1;
-                        if grid.used(hi) {
-                            state.add(frames[hi].row(y));
-                        }
+                // The row in tiles whose histograms fit the L1 cache, each through every key.
+                for x0 in (0..width).step_by(TILE) {
+                    let x1 = (x0 + TILE).min(width);
+                    let row = |t: usize| &frames[t].row(y)[x0..x1];
+                    state.reset();
+                    // Start each pixel's median pointer at its value in the first window's middle frame,
+                    // not at 0: the adds below count the samples under the pointer, and the first settle
+                    // then only walks from there to the median (a few bins where the pixel is background)
+                    // instead of up from black (about 130 bins a pixel).
+                    state.median[..x1 - x0].copy_from_slice(row(middle));
+                    for t in (lo0..=hi0).filter(|&t| grid.used(t)) {
+                        state.add(row(t));
                     }
-                    while lo < wlo {
-                        if grid.used(lo) {
-                            state.remove(frames[lo].row(y));
+                    let (mut lo, mut hi) = (lo0, hi0);
+                    for (k, &(wlo, whi)) in grid.windows.iter().enumerate() {
+                        while hi < whi {
+                            hi += 1;
+                            if grid.used(hi) {
+                                state.add(row(hi));
+                            }
                         }
-                        lo += 1;
+                        while lo < wlo {
+                            if grid.used(lo) {
+                                state.remove(row(lo));
+                            }
+                            lo += 1;
+                        }
+                        state.settle(ranks[k], &mut out[k * width + x0..k * width + x1]);
                     }
-                    state.settle(ranks[k], &mut out[k * width..(k + 1) * width]);
                 }
                 out
             },
@@ -261,7 +271,9 @@ mod tests {
             #[test]
             fn matches_a_sort_per_pixel(
                 n in 1usize..24, step in 1usize..6, half in 0usize..8,
-                w in 1usize..7, h in 1usize..4, seed in any::<u64>(), levels in 2u32..256,
+                // Widths past two tiles (`TILE`) as well as narrow ones.
+                w in prop_oneof![1usize..7, 2 * TILE - 3..2 * TILE + 9], h in 1usize..4,
+                seed in any::<u64>(), levels in 2u32..256,
                 sample in 1usize..4,
             ) {
                 let mut s = seed | 1;
