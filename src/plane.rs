@@ -181,6 +181,30 @@ impl Plane<f32> {
     }
 }
 
+/// Elements tested together by [`nonzero_span`] (a block's test is an OR over the block, which vectorises,
+/// where a search element by element runs at one element a cycle).
+const SPAN_BLOCK: usize = 32;
+
+/// The columns `[lo, hi)` between the first and the last non-zero (non-default) value of `row`, or `None`
+/// if it has none.
+pub fn nonzero_span<T: Copy + PartialEq + Default>(row: &[T]) -> Option<(usize, usize)> {
+    let zero = T::default();
+    let block_nonzero = |b: &[T]| b.iter().fold(false, |any, &v| any | (v != zero));
+    let first = row.chunks(SPAN_BLOCK).position(block_nonzero)?;
+    let lo = first * SPAN_BLOCK
+        + row[first * SPAN_BLOCK..]
+            .iter()
+            .position(|&v| v != zero)
+            .unwrap_or(0);
+    let last = row.rchunks(SPAN_BLOCK).position(block_nonzero).unwrap_or(0);
+    let end = row.len() - last * SPAN_BLOCK;
+    let hi = row[..end]
+        .iter()
+        .rposition(|&v| v != zero)
+        .map_or(lo + 1, |i| i + 1);
+    Some((lo, hi))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,6 +216,22 @@ mod tests {
         assert_eq!(rows, vec![&[1, 2, 3][..], &[4, 5, 6][..]]);
         assert_eq!(p.get(2, 1), Some(6));
         assert_eq!(p.get(3, 0), None);
+    }
+
+    #[test]
+    fn nonzero_spans_of_rows() {
+        let mut row = vec![0u8; 100];
+        assert_eq!(nonzero_span(&row), None);
+        row[0] = 1;
+        assert_eq!(nonzero_span(&row), Some((0, 1)));
+        row[71] = 2;
+        assert_eq!(nonzero_span(&row), Some((0, 72)));
+        row[0] = 0;
+        row[40] = 3;
+        assert_eq!(nonzero_span(&row), Some((40, 72)));
+        row[99] = 9;
+        assert_eq!(nonzero_span(&row[40..]), Some((0, 60)));
+        assert_eq!(nonzero_span::<f32>(&[0.0, -0.0, 0.5]), Some((2, 3)));
     }
 
     #[test]

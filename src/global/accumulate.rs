@@ -12,7 +12,7 @@
 
 use rayon::prelude::*;
 
-use crate::plane::Plane;
+use crate::plane::{nonzero_span, Plane};
 
 /// Rows per parallel band of the accumulator.
 const BAND_ROWS: usize = 8;
@@ -33,33 +33,11 @@ pub struct Shifted<'a, T> {
 /// Columns `[lo, hi)` of one row that hold all its non-zero values (`lo == hi`: none).
 pub type Span = (usize, usize);
 
-/// Elements tested together when looking for a row's first and last non-zero value (a block's test is an
-/// OR over the block, which vectorises).
-const SPAN_BLOCK: usize = 32;
-
 /// Per row of `p`, the columns `[lo, hi)` between its first and last non-zero value (`(0, 0)` for a row of
 /// zeros).
 pub fn row_spans<T: Copy + PartialEq + Default>(p: &Plane<T>) -> Vec<Span> {
-    let zero = T::default();
-    let block_nonzero = |b: &[T]| b.iter().fold(false, |any, &v| any | (v != zero));
     p.rows()
-        .map(|row| {
-            let Some(first) = row.chunks(SPAN_BLOCK).position(block_nonzero) else {
-                return (0, 0);
-            };
-            let lo = first * SPAN_BLOCK
-                + row[first * SPAN_BLOCK..]
-                    .iter()
-                    .position(|&v| v != zero)
-                    .unwrap_or(0);
-            let last = row.rchunks(SPAN_BLOCK).position(block_nonzero).unwrap_or(0);
-            let end = row.len() - last * SPAN_BLOCK;
-            let hi = row[..end]
-                .iter()
-                .rposition(|&v| v != zero)
-                .map_or(lo, |i| i + 1);
-            (lo, hi)
-        })
+        .map(|row| nonzero_span(row).unwrap_or((0, 0)))
         .collect()
 }
 

@@ -558,14 +558,33 @@ fn correlate(template: &Plane<f32>, frame: &Plane<u8>, ox: usize, oy: usize) -> 
     template
         .rows()
         .enumerate()
-        .map(|(ty, trow)| {
-            let frow = &frame.row(oy + ty)[ox..ox + tw];
-            trow.iter()
-                .zip(frow)
-                .map(|(&a, &b)| a * f32::from(b))
-                .sum::<f32>() as f64
-        })
+        .map(|(ty, trow)| f64::from(dot(trow, &frame.row(oy + ty)[ox..ox + tw])))
         .sum()
+}
+
+/// Lanes of [`dot`]'s partial sums.
+const DOT_LANES: usize = 8;
+
+/// `Σ a_i b_i` over the shorter of the two rows, in [`DOT_LANES`] partial sums (one float sum is a chain
+/// of dependent additions that cannot vectorise; eight independent ones can). The order is fixed, so the
+/// result is the same on every run.
+fn dot(a: &[f32], b: &[u8]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut lanes = [0.0f32; DOT_LANES];
+    let (ac, bc) = (a.chunks_exact(DOT_LANES), b.chunks_exact(DOT_LANES));
+    let tail: f32 = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .map(|(&x, &y)| x * f32::from(y))
+        .sum();
+    for (ca, cb) in ac.zip(bc) {
+        for ((l, &x), &y) in lanes.iter_mut().zip(ca).zip(cb) {
+            *l += x * f32::from(y);
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
 
 fn parabolic(a: f64, b: f64, c: f64) -> f64 {

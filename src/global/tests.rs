@@ -152,3 +152,22 @@ fn longest_run_and_reference_frame() {
     assert_eq!(longest_run(&[false, false]), None);
     assert_eq!(reference_frame(0.0, 2.0, 100, 200), 25.0);
 }
+
+/// The lane-split dot product against a plain f64 sum, for lengths around the lane count.
+#[test]
+fn dot_matches_a_plain_sum() {
+    for n in [0usize, 1, 7, 8, 9, 23, 64, 101] {
+        let a: Vec<f32> = (0..n).map(|i| (i as f32 * 0.37).sin()).collect();
+        let b: Vec<u8> = (0..n).map(|i| (i * 53 % 256) as u8).collect();
+        let want: f64 = a
+            .iter()
+            .zip(&b)
+            .map(|(&x, &y)| f64::from(x) * f64::from(y))
+            .sum();
+        let got = f64::from(dot(&a, &b));
+        assert!(
+            (got - want).abs() <= 1e-4 * (1.0 + want.abs()),
+            "n {n}: {got} vs {want}"
+        );
+    }
+}

@@ -5,7 +5,7 @@
 //! gives a Sobel response of `4c`), so strength fits a `u8` without a per-sequence scale; 255 is a clamp that a
 //! step of full contrast just reaches. The 1-pixel frame border, where the 3x3 kernel has no support, is 0.
 
-use crate::plane::Plane;
+use crate::plane::{nonzero_span, Plane};
 
 /// Sobel magnitude / 4 of row `r1` with neighbours `r0` (above) and `r2` (below), written to `out` where
 /// `mask` is non-zero and 0 elsewhere.
@@ -133,11 +133,10 @@ pub fn moving_edge_frame_with(
         // Only the span of the row the mask covers (the walker is a small part of the frame); outside it
         // the output stays 0. One pixel of margin each side gives the kernel its support.
         let m = mask.row(y);
-        let Some(first) = m.iter().position(|&v| v != 0) else {
+        let Some((first, end)) = nonzero_span(m) else {
             continue;
         };
-        let last = m.iter().rposition(|&v| v != 0).unwrap_or(first);
-        let (a, b) = (first.saturating_sub(1), (last + 2).min(w));
+        let (a, b) = (first.saturating_sub(1), (end + 1).min(w));
         sobel_row(
             &frame.row(y - 1)[a..b],
             &frame.row(y)[a..b],
