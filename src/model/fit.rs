@@ -247,64 +247,93 @@ impl<'a> Model<'a> {
     /// Mean smoothed edge strength along the model's outlines and soles over all frames, the far leg's
     /// points weighted by their expected visibility. Higher is better.
     pub fn score(&self, params: &GaitParams, evidence: &[FrameEvidence], cfg: &FitConfig) -> f64 {
+        self.score_many(std::slice::from_ref(params), evidence, cfg)[0]
+    }
+
+    /// [`Self::score`] of several parameter sets in one pass over the frames: each frame's evidence is read
+    /// for all of them while it is in the cache (a frame's crop is larger than the L1 and L2 caches hold
+    /// for a whole sequence, so scoring one set after another fetched it again for each). The scores are
+    /// the same as one by one: frames are scored in parallel and summed in frame order, whatever the
+    /// thread count.
+    pub fn score_many(
+        &self,
+        params: &[GaitParams],
+        evidence: &[FrameEvidence],
+        cfg: &FitConfig,
+    ) -> Vec<f64> {
+        let per_frame: Vec<Vec<(f64, f64)>> = (0..self.track.frames.len())
+            .into_par_iter()
+            .map(|k| {
+                params
+                    .iter()
+                    .map(|p| self.frame_score(p, k, &evidence[k], cfg))
+                    .collect()
+            })
+            .collect();
+        (0..params.len())
+            .map(|j| {
+                let (sum, weight) = per_frame
+                    .iter()
+                    .fold((0.0, 0.0), |a, f| (a.0 + f[j].0, a.1 + f[j].1));
+                if weight > 0.0 {
+                    sum / weight
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// Track sample `k`'s share of [`Self::score`]: the weighted evidence sum and the weight.
+    fn frame_score(
+        &self,
+        params: &GaitParams,
+        k: usize,
+        ev: &FrameEvidence,
+        cfg: &FitConfig,
+    ) -> (f64, f64) {
         let near = self.near_leg();
         let dir = self.track.direction;
         let n = cfg.outline_points;
-        // Frames scored in parallel, summed in frame order (the same total whatever the thread count).
-        let per_frame: Vec<(f64, f64)> = (0..self.track.frames.len())
-            .into_par_iter()
-            .map(|k| {
-                let f = self.pose(params, k);
-                let ev = &evidence[k];
-                let mut s = 0.0;
-                let mut w = 0.0;
-                for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
-                    let far = leg != near;
-                    // The outline of `leg_outline`, point by point (no allocation per pose scored).
-                    let j = &pose.joints;
-                    let (hip, knee, ankle) = (
-                        DVec2::from_array(j.hip),
-                        DVec2::from_array(j.knee),
-                        DVec2::from_array(j.ankle),
-                    );
-                    let nn = n.max(4);
-                    let segments = [
-                        SegmentOutline::new(hip, knee, dir),
-                        SegmentOutline::new(knee, ankle, dir),
-                    ];
-                    let hidden = far.then(|| self.occlusion.far_at(pose.phase));
-                    for side in [true, false] {
-                        for i in 0..nn {
-                            let (upper, u) = outline_level(i, nn);
-                            let (f, bk) =
-                                segments[usize::from(!upper)].point(u, self.widths.along(upper, u));
-                            let p = if side { f } else { bk };
-                            let vis = hidden
-                                .map_or(1.0, |h| h.visibility(i as f64 / (n - 1) as f64, side));
-                            s += vis * f64::from(ev.sample(p));
-                            w += vis;
-                        }
-                    }
-                    let heel = DVec2::from_array(pose.joints.heel);
-                    let toe = DVec2::from_array(pose.joints.toe);
-                    let vis = if far { 0.5 } else { 1.0 };
-                    for i in 0..cfg.sole_points {
-                        let u = i as f64 / (cfg.sole_points - 1) as f64;
-                        s += vis * f64::from(ev.sample(heel + (toe - heel) * u));
-                        w += vis;
-                    }
+        let f = self.pose(params, k);
+        let mut s = 0.0;
+        let mut w = 0.0;
+        for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
+            let far = leg != near;
+            // The outline of `leg_outline`, point by point (no allocation per pose scored).
+            let j = &pose.joints;
+            let (hip, knee, ankle) = (
+                DVec2::from_array(j.hip),
+                DVec2::from_array(j.knee),
+                DVec2::from_array(j.ankle),
+            );
+            let nn = n.max(4);
+            let segments = [
+                SegmentOutline::new(hip, knee, dir),
+                SegmentOutline::new(knee, ankle, dir),
+            ];
+            let hidden = far.then(|| self.occlusion.far_at(pose.phase));
+            for side in [true, false] {
+                for i in 0..nn {
+                    let (upper, u) = outline_level(i, nn);
+                    let (f, bk) =
+                        segments[usize::from(!upper)].point(u, self.widths.along(upper, u));
+                    let p = if side { f } else { bk };
+                    let vis = hidden.map_or(1.0, |h| h.visibility(i as f64 / (n - 1) as f64, side));
+                    s += vis * f64::from(ev.sample(p));
+                    w += vis;
                 }
-                (s, w)
-            })
-            .collect();
-        let (sum, weight) = per_frame
-            .iter()
-            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        if weight > 0.0 {
-            sum / weight
-        } else {
-            0.0
+            }
+            let heel = DVec2::from_array(pose.joints.heel);
+            let toe = DVec2::from_array(pose.joints.toe);
+            let vis = if far { 0.5 } else { 1.0 };
+            for i in 0..cfg.sole_points {
+                let u = i as f64 / (cfg.sole_points - 1) as f64;
+                s += vis * f64::from(ev.sample(heel + (toe - heel) * u));
+                w += vis;
+            }
         }
+        (s, w)
     }
 }
 
@@ -398,9 +427,10 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
             ..base
         })
         .collect();
-    let scored: Vec<(f64, GaitParams)> = candidates
-        .par_iter()
-        .map(|c| (model.score(c, evidence, cfg), *c))
+    let scored: Vec<(f64, GaitParams)> = model
+        .score_many(&candidates, evidence, cfg)
+        .into_iter()
+        .zip(candidates)
         .collect();
     let mut best = scored
         .iter()
@@ -478,8 +508,8 @@ pub fn refine(
     ];
     for _ in 0..cfg.rounds {
         for (i, step) in steps.iter_mut().enumerate() {
-            let mut improved = false;
-            for sign in [1.0, -1.0] {
+            // Forward if that improves, else backward if that does, else a shorter step.
+            let moves = [1.0, -1.0].map(|sign| {
                 let mut q = p;
                 let d = sign * *step;
                 match i {
@@ -495,16 +525,15 @@ pub fn refine(
                     _ => q.ankle.scale += d,
                 }
                 clamp_params(&mut q, cfg, track);
-                let sq = model.score(&q, evidence, cfg);
-                if sq > s {
-                    s = sq;
-                    p = q;
-                    improved = true;
-                    break;
-                }
-            }
-            if !improved {
-                *step *= 0.5;
+                q
+            });
+            let better = moves
+                .iter()
+                .map(|q| (model.score(q, evidence, cfg), *q))
+                .find(|(sq, _)| *sq > s);
+            match better {
+                Some(m) => (s, p) = m,
+                None => *step *= 0.5,
             }
         }
     }
