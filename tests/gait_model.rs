@@ -20,9 +20,9 @@ use common::{prior_capture, scene, scene_name, seed_count, sequence};
 /// the test prints which seeds miss them and asserts the levels below.
 const TARGET_RIGID_RMS_DEG: [f64; 3] = [6.0, 9.0, 9.0];
 const TARGET_WIDTH_ERROR: f64 = 0.10;
-/// The levels reached on 2026-12-12 (worst seed rigid hip 4.9, knee 10.8, ankle 6.8 deg; worst width
-/// 14.7 %, the knee above on wide trousers), with a margin of about 1 deg and 2 %: a regression guard.
-const RIGID_RMS_MAX_DEG: [f64; 3] = [6.0, 12.0, 8.0];
+/// The levels reached with the knee's timing fitted (worst seed rigid hip 5.2, knee 9.9, ankle 7.2 deg; worst
+/// width 14.7 %, the knee above on wide trousers), with a margin of about 1 deg and 2 %: a regression guard.
+const RIGID_RMS_MAX_DEG: [f64; 3] = [6.0, 11.0, 8.0];
 const WIDTH_ERROR_MAX: f64 = 0.17;
 /// The levels but the knee above: within issue 4's 10 % on every seed.
 const WIDTH_LEVELS_AT_TARGET: [bool; 4] = [true, false, true, true];

@@ -2,8 +2,9 @@
 //!
 //! The normative hip, knee and ankle curves ([`NormativeCurves`]) are scaled in time to the walker's gait
 //! period and phase (Hermite splines, [`super::hermite`]) and then adapted to the individual: per joint an
-//! amplitude scale and an offset, plus the phase, the period and the pelvis offset, are refined so that the
-//! model's leg outlines and soles (Fig. 5a) lie on the moving edges of the whole sequence. Both legs share the
+//! amplitude scale and an offset (and for the knee a timing shift), plus the phase, the period and the pelvis
+//! offset, are refined so that the model's leg outlines and soles (Fig. 5a) lie on the moving edges of the
+//! whole sequence. Both legs share the
 //! same curves half a cycle apart, as the paper assumes; the far leg's points are weighted by the occlusion
 //! model (Fig. 6) so its hidden parts cast no vote, which is also what tells the near leg from the far one.
 //!
@@ -45,13 +46,17 @@ pub enum Leg {
     Right,
 }
 
-/// Offset and amplitude scale of one joint's curve: `angle = mean + offset + scale (curve - mean)`.
+/// Offset, amplitude scale and timing of one joint's curve:
+/// `angle(phase) = mean + offset + scale (curve(phase - shift) - mean)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointAdjust {
     /// Added to the curve, degrees.
     pub offset_deg: f64,
     /// Multiplies the curve's excursion about its mean.
     pub scale: f64,
+    /// Delay of the curve against the leg's gait phase, fraction of the cycle (negative: earlier).
+    #[serde(default)]
+    pub shift: f64,
 }
 
 impl Default for JointAdjust {
@@ -59,6 +64,7 @@ impl Default for JointAdjust {
         Self {
             offset_deg: 0.0,
             scale: 1.0,
+            shift: 0.0,
         }
     }
 }
@@ -142,6 +148,14 @@ pub struct FitConfig {
     pub scale_bounds: [f64; 2],
     /// Bound on the joint offsets, degrees.
     pub offset_bound_deg: f64,
+    /// Whether the knee curve's timing ([`JointAdjust::shift`]) is fitted besides its offset and scale: people
+    /// differ in when they flex the knee for swing (toe-off at 59 % in the Schwartz children's mean, about
+    /// 60 % for Winter's adult, 65 % in Vicon's normal file, METHOD.md 3.2). On the synthetic walker it took
+    /// the rigid knee's mean RMS from 6.74 to 6.50 deg and its worst scene from 10.8 to 9.9 deg.
+    pub knee_timing: bool,
+    /// Bound on the knee's timing shift, fraction of the cycle: a few times the 2 % between the swing peaks
+    /// of the Schwartz (72 %) and Winter (70 %) curves, and the toe-off range above.
+    pub knee_shift_bound: f64,
 }
 
 impl Default for FitConfig {
@@ -153,6 +167,8 @@ impl Default for FitConfig {
             rounds: 8,
             scale_bounds: [0.5, 1.6],
             offset_bound_deg: 25.0,
+            knee_timing: true,
+            knee_shift_bound: 0.06,
         }
     }
 }
@@ -202,7 +218,8 @@ impl<'a> Model<'a> {
 
     fn angle(&self, adj: &JointAdjust, curve: &super::hermite::PeriodicSpline, phase: f64) -> f64 {
         let mean = curve.mean();
-        mean + adj.offset_deg + adj.scale * (curve.sample(phase) - mean)
+        mean + adj.offset_deg
+            + adj.scale * (curve.sample((phase - adj.shift).rem_euclid(1.0)) - mean)
     }
 
     /// Poses the model at track sample `k` (frame `track.frames[k]`).
@@ -377,6 +394,10 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
             .offset_deg
             .clamp(-cfg.offset_bound_deg, cfg.offset_bound_deg);
     }
+    p.knee.shift = p
+        .knee
+        .shift
+        .clamp(-cfg.knee_shift_bound, cfg.knee_shift_bound);
     let t = track.period_frames;
     p.period_frames = p.period_frames.clamp(0.85 * t, 1.15 * t);
     let bound = 0.1 * track.height_px;
@@ -483,9 +504,15 @@ pub fn refine(
         0.1,
         3.0,
         0.1,
+        0.01,
     ];
+    let n_params = if cfg.knee_timing {
+        steps.len()
+    } else {
+        steps.len() - 1
+    };
     for _ in 0..cfg.rounds {
-        for (i, step) in steps.iter_mut().enumerate() {
+        for (i, step) in steps.iter_mut().enumerate().take(n_params) {
             let mut improved = false;
             for sign in [1.0, -1.0] {
                 let mut q = p;
@@ -500,7 +527,8 @@ pub fn refine(
                     6 => q.knee.offset_deg += d,
                     7 => q.knee.scale += d,
                     8 => q.ankle.offset_deg += d,
-                    _ => q.ankle.scale += d,
+                    9 => q.ankle.scale += d,
+                    _ => q.knee.shift += d,
                 }
                 clamp_params(&mut q, cfg, track);
                 let sq = model.score(&q, evidence, cfg);
@@ -517,4 +545,129 @@ pub fn refine(
         }
     }
     (s, p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::WINTER;
+    use crate::model::evidence::{box_blur, Rect};
+    use crate::model::occlusion::OcclusionConfig;
+    use crate::plane::Plane;
+
+    /// A walker 200 px tall crossing a 420 x 300 image left to right over 30 frames, period 25 frames.
+    fn track() -> Track {
+        let frames: Vec<usize> = (0..30).collect();
+        Track {
+            direction: 1,
+            height_px: 200.0,
+            pelvis_px: frames
+                .iter()
+                .map(|&k| [120.0 + 4.0 * k as f64, 120.0])
+                .collect(),
+            frames,
+            period_frames: 25.0,
+            heel_strike_frame: 3.0,
+        }
+    }
+
+    /// Edge evidence drawn from the model itself posed with `params`: both legs' outlines and soles, blurred
+    /// as the fit's evidence is.
+    fn evidence(model: &Model<'_>, params: &GaitParams) -> Vec<FrameEvidence> {
+        let (w, h) = (420, 300);
+        (0..model.track.frames.len())
+            .map(|k| {
+                let f = model.pose(params, k);
+                let mut plane = Plane::new(w, h);
+                for pose in [&f.left, &f.right] {
+                    let (front, back) = leg_outline(&pose.joints, &model.widths, 60, 1);
+                    let (heel, toe) = (
+                        DVec2::from_array(pose.joints.heel),
+                        DVec2::from_array(pose.joints.toe),
+                    );
+                    let sole = (0..20).map(|i| heel + (toe - heel) * (f64::from(i) / 19.0));
+                    for p in front.into_iter().chain(back).chain(sole) {
+                        let (x, y) = (p.x.round() as usize, p.y.round() as usize);
+                        if x < w && y < h {
+                            plane.row_mut(y)[x] = 1.0;
+                        }
+                    }
+                }
+                let plane = box_blur(&plane, 2);
+                let max = plane.as_slice().iter().copied().fold(0.0, f32::max);
+                FrameEvidence {
+                    rect: Rect {
+                        x0: 0,
+                        y0: 0,
+                        x1: w,
+                        y1: h,
+                    },
+                    plane,
+                    max,
+                }
+            })
+            .collect()
+    }
+
+    fn params(knee_shift: f64) -> GaitParams {
+        GaitParams {
+            right_heel_strike: 3.0,
+            period_frames: 25.0,
+            pelvis_offset_px: [0.0, 0.0],
+            hip: JointAdjust::default(),
+            knee: JointAdjust {
+                shift: knee_shift,
+                ..JointAdjust::default()
+            },
+            ankle: JointAdjust::default(),
+        }
+    }
+
+    /// Runs `test` on the model of [`track`] with Winter's proportions and the prior widths.
+    fn with_model(test: impl FnOnce(&Model<'_>)) {
+        let curves = NormativeCurves::embedded();
+        let occlusion = Occlusion::build(&curves, &WINTER, &OcclusionConfig::default());
+        let track = track();
+        test(&Model::new(&curves, &WINTER, &occlusion, &track));
+    }
+
+    #[test]
+    fn knee_shift_delays_the_knee_curve_only() {
+        with_model(|model| {
+            // 0.08 cycles = 2 frames of the 25-frame period: the shifted knee at frame k is the plain one at k - 2.
+            let (plain, late) = (params(0.0), params(0.08));
+            for k in 2..model.track.frames.len() {
+                let (a, b) = (model.pose(&late, k), model.pose(&plain, k - 2));
+                assert!(
+                    (a.right.knee_deg - b.right.knee_deg).abs() < 1e-9,
+                    "frame {k}"
+                );
+                assert!(
+                    (a.left.knee_deg - b.left.knee_deg).abs() < 1e-9,
+                    "frame {k}"
+                );
+                let same = model.pose(&plain, k);
+                assert!((a.right.hip_deg - same.right.hip_deg).abs() < 1e-12);
+                assert!((a.right.ankle_deg - same.right.ankle_deg).abs() < 1e-12);
+            }
+        });
+    }
+
+    #[test]
+    fn refine_recovers_a_knee_timing_shift_only_when_asked() {
+        with_model(|model| {
+            let truth = params(0.03);
+            let ev = evidence(model, &truth);
+            let cfg = FitConfig::default();
+            let (s, p) = refine(model, &ev, &cfg, params(0.0));
+            assert!((p.knee.shift - 0.03).abs() < 0.01, "{p:?}");
+            let fixed = FitConfig {
+                knee_timing: false,
+                ..FitConfig::default()
+            };
+            let (s_fixed, p_fixed) = refine(model, &ev, &fixed, params(0.0));
+            assert_eq!(p_fixed.knee.shift, 0.0);
+            assert!(s > s_fixed, "{s} vs {s_fixed}");
+        });
+    }
 }

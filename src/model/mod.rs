@@ -305,9 +305,15 @@ pub fn estimate(
     let evidence = track_evidence(edges, &track, FIT_BLUR);
     let mut model = Model::new(&curves, &cfg.proportions, &occlusion, &track);
     // Leg widths from the unsmoothed edges (cropped while the first fit runs), then a refinement with the
-    // measured widths.
+    // measured widths. The first fit only places the Hough bands (the segment axes), so it leaves the knee's
+    // timing alone: fitted there with the bare-leg prior widths it moved the bands on wide trousers and made
+    // their widths worse (hip +13 %, knee below -16 % on one synthetic scene), and it costs score calls.
+    let first_cfg = FitConfig {
+        knee_timing: false,
+        ..cfg.fit.clone()
+    };
     let (first, raw) = rayon::join(
-        || fit::fit(&model, &evidence, &cfg.fit),
+        || fit::fit(&model, &evidence, &first_cfg),
         || track_evidence(edges, &track, 0.0),
     );
     let (widths, hough_frames) = hough_widths(&model, &first.params, &raw, &cfg.hough);
