@@ -132,6 +132,8 @@ pub struct VideoStream {
     keep_colour: bool,
     index: usize,
     done: bool,
+    /// Buffer of [`Self::skip_frame`].
+    scratch: Vec<u8>,
 }
 
 impl VideoStream {
@@ -175,12 +177,54 @@ impl VideoStream {
             keep_colour: config.keep_colour,
             index: 0,
             done: false,
+            scratch: Vec::new(),
         })
     }
 
     /// Size, rate and length (length as the container states it; 0 when unknown).
     pub fn info(&self) -> &SequenceInfo {
         &self.info
+    }
+
+    /// Passes over the next frame without converting it (for readers that want only some frames); `None`
+    /// at the end of the video, as [`Iterator::next`].
+    pub fn skip_frame(&mut self) -> Option<Result<(), IoError>> {
+        let channels = if self.keep_colour { 3 } else { 1 };
+        let mut buf = std::mem::take(&mut self.scratch);
+        buf.resize(self.info.width * self.info.height * channels, 0);
+        let r = self.read_frame(&mut buf);
+        self.scratch = buf;
+        r
+    }
+
+    /// Fills `buf` with the next frame's bytes and counts it; `None` at the end of the video (a partial last
+    /// frame is dropped, as ffmpeg only writes whole frames), an error if reading fails or ffmpeg failed.
+    fn read_frame(&mut self, buf: &mut [u8]) -> Option<Result<(), IoError>> {
+        if self.done {
+            return None;
+        }
+        let mut filled = 0;
+        if let Some(out) = self.stdout.as_mut() {
+            while filled < buf.len() {
+                match out.read(&mut buf[filled..]) {
+                    Ok(0) => break,
+                    Ok(n) => filled += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => {
+                        self.done = true;
+                        return Some(Err(IoError::Read {
+                            path: shown(&self.info.source),
+                            source: e,
+                        }));
+                    }
+                }
+            }
+        }
+        if filled < buf.len() {
+            return self.finish().err().map(Err);
+        }
+        self.index += 1;
+        Some(Ok(()))
     }
 
     fn finish(&mut self) -> Result<(), IoError> {
@@ -207,35 +251,13 @@ impl Iterator for VideoStream {
     type Item = Result<Frame, IoError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if self.done {
-            return None;
-        }
         let (w, h) = (self.info.width, self.info.height);
         let channels = if self.keep_colour { 3 } else { 1 };
         let mut buf = vec![0u8; w * h * channels];
-        let mut filled = 0;
-        if let Some(out) = self.stdout.as_mut() {
-            while filled < buf.len() {
-                match out.read(&mut buf[filled..]) {
-                    Ok(0) => break,
-                    Ok(n) => filled += n,
-                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                    Err(e) => {
-                        self.done = true;
-                        return Some(Err(IoError::Read {
-                            path: shown(&self.info.source),
-                            source: e,
-                        }));
-                    }
-                }
-            }
+        if let Err(e) = self.read_frame(&mut buf)? {
+            return Some(Err(e));
         }
-        if filled < buf.len() {
-            // End of stream (a partial last frame is dropped, as ffmpeg only writes whole frames).
-            return self.finish().err().map(Err);
-        }
-        let index = self.index;
-        self.index += 1;
+        let index = self.index - 1;
         let frame = if self.keep_colour {
             let rgb: Vec<[u8; 3]> = buf.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
             // ITU-R BT.601 luma, the weights ffmpeg's own rgb24 -> gray conversion uses.

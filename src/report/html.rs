@@ -747,16 +747,20 @@ fn read_frames(
                 out.push((i, Plane::from_vec(w, h, px)));
             }
         }
-        stream @ FrameStream::Video(_) => {
-            let last = wanted.iter().copied().max().unwrap_or(0);
-            for frame in stream {
-                let frame = frame?;
-                if wanted.contains(&frame.index) {
-                    if let Some(c) = frame.colour {
-                        out.push((frame.index, c));
+        FrameStream::Video(mut stream) => {
+            // Frames not wanted are passed over unconverted (the video is decoded in order anyway).
+            let Some(last) = wanted.iter().copied().max() else {
+                return Ok(out);
+            };
+            for index in 0..=last {
+                if wanted.contains(&index) {
+                    let Some(frame) = stream.next() else {
+                        break;
+                    };
+                    if let Some(c) = frame?.colour {
+                        out.push((index, c));
                     }
-                }
-                if frame.index >= last {
+                } else if stream.skip_frame().transpose()?.is_none() {
                     break;
                 }
             }
