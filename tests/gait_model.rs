@@ -8,6 +8,7 @@
 use gaitcap::capture::Capture;
 use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::global::{self, GlobalConfig};
+use gaitcap::model::hough::KneeAboveFrames;
 use gaitcap::model::{self, GaitFit, ModelConfig};
 use gaitcap::preprocess::{self, PreprocessConfig};
 use gaitcap::synth::{self, SynthConfig, Trousers};
@@ -57,12 +58,23 @@ fn rigid_capture(gait: &GaitFit, truth: &Capture) -> Capture {
     c
 }
 
+/// The default model, or with `GAITCAP_KNEE_ABOVE=clear` the knee-above width from the frames where the
+/// thighs are apart only ([`KneeAboveFrames::ClearOfOtherLeg`], not the default yet: see its doc; the
+/// guards below hold for the default).
+fn model_config() -> ModelConfig {
+    let mut cfg = ModelConfig::default();
+    if std::env::var("GAITCAP_KNEE_ABOVE").is_ok_and(|v| v == "clear") {
+        cfg.hough.knee_above_frames = KneeAboveFrames::ClearOfOtherLeg;
+    }
+    cfg
+}
+
 fn run(cfg: &SynthConfig) -> Row {
     let out = synth::render(cfg).unwrap();
     let seq = sequence(cfg, out.gray);
     let edges = preprocess::moving_edges(&seq, &PreprocessConfig::default()).unwrap();
     let global = global::estimate(&edges, &GlobalConfig::default()).unwrap();
-    let gait = model::estimate(&edges, &global, &ModelConfig::default()).unwrap();
+    let gait = model::estimate(&edges, &global, &model_config()).unwrap();
     let truth = &out.truth;
     let drawn = &truth.extras["person"]["leg_widths_px"];
     let d = |k: &str| drawn[k].as_f64().unwrap();

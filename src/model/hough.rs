@@ -47,6 +47,29 @@ pub struct HoughConfig {
     /// Lines within this distance of the innermost candidate (at the segment's middle) are taken for the
     /// same edge, pixels.
     pub edge_cluster_px: f64,
+    /// Which frames' pairs the knee-above width averages (Eq. 4).
+    #[serde(default)]
+    pub knee_above_frames: KneeAboveFrames,
+}
+
+/// Which frames' pairs give the width above the knee (the thigh's, at the knee).
+///
+/// Where the other leg is in the same cloth its thigh hides this thigh's inner edge wherever the two
+/// overlap, and the strong pairs come from frames where the thighs nearly cross: the pair spans both, and
+/// on the synthetic walker's wide trousers the knee above reads up to 14.7 % too wide with [`Self::All`].
+/// [`Self::ClearOfOtherLeg`] (METHOD.md 1.5: reject the frames where the legs overlap) measures it within
+/// 4.3 % on every scene, but the rigid model refitted with those widths (`model::estimate`) then fits the
+/// knee worse on two wide-trouser scenes (the rigid knee RMS 5.4 -> 14.8 deg and 8.2 -> 12.6 deg on
+/// seeds 10 and 19 wide; it needs the knee above 2-3 % wider than drawn there), so it is not the default
+/// until that fit is made robust to it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum KneeAboveFrames {
+    /// Every frame's pair, like the other levels.
+    #[default]
+    All,
+    /// Only frames where the other leg's thigh is clear of this one at the knee, by the model's pose; where
+    /// no frame is, the knee below's width (the outline taken as continuous at the knee).
+    ClearOfOtherLeg,
 }
 
 impl Default for HoughConfig {
@@ -61,6 +84,7 @@ impl Default for HoughConfig {
             band_margin_px: 3.0,
             inner_edge_ratio: 0.4,
             edge_cluster_px: 2.0,
+            knee_above_frames: KneeAboveFrames::All,
         }
     }
 }
@@ -96,6 +120,21 @@ pub struct LinePair {
     pub centre_offset_px: f64,
     /// Strength: the smaller of the two peaks' votes (`p_t` of Eq. 4).
     pub strength: f64,
+}
+
+#[cfg(test)]
+impl LinePair {
+    /// A pair of parallel lines `width` apart, centred on the axis (test fixture).
+    pub(crate) fn parallel(width: f64, strength: f64) -> Self {
+        Self {
+            width,
+            width_a: width,
+            width_b: width,
+            theta_offset_deg: 0.0,
+            centre_offset_px: 0.0,
+            strength,
+        }
+    }
 }
 
 /// Finds the best pair of edge lines along `seg` in the edge-strength image `edges`, if any satisfies the
@@ -444,14 +483,7 @@ mod tests {
             bend_deg: [0.0; 2],
         };
         assert!(measure_segment(&edges, &seg, &HoughConfig::default()).is_none());
-        let p = |width, strength| LinePair {
-            width,
-            width_a: width,
-            width_b: width,
-            theta_offset_deg: 0.0,
-            centre_offset_px: 0.0,
-            strength,
-        };
+        let p = LinePair::parallel;
         assert_eq!(weighted_width([p(10.0, 1.0), p(20.0, 3.0)]), Some(17.5));
         assert_eq!(weighted_width(std::iter::empty()), None);
     }

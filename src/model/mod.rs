@@ -22,7 +22,9 @@ use thiserror::Error;
 use self::body2d::LegWidths;
 use self::evidence::{FrameEvidence, Rect};
 use self::fit::{FitConfig, GaitParams, Leg, Model, RigidFit, RigidFrame, Track};
-use self::hough::{measure_segment, weighted_width, HoughConfig, LinePair, Segment};
+use self::hough::{
+    measure_segment, weighted_width, HoughConfig, KneeAboveFrames, LinePair, Segment,
+};
 use self::normative::NormativeCurves;
 use self::occlusion::{Occlusion, OcclusionConfig};
 use crate::body::Proportions;
@@ -72,6 +74,12 @@ pub const WIDTH_INLIER: f64 = 0.3;
 /// enough such frames would otherwise carry the median (wide dark trousers on a plain background measured
 /// 50-70 % too narrow).
 pub const WEAK_PAIR: f64 = 0.3;
+/// A knee-above pair from a frame where the thigh is clear of the other leg is a texture or shading line,
+/// not the thigh's inner edge, when weaker than this fraction of the level's strongest pair in any frame
+/// ([`WEAK_PAIR`]'s "a tenth as strong as a pair of real leg edges or less"). On the synthetic walker's
+/// wide trousers the clear frames' real pairs reach 0.25 of the strongest (the inner edge seen only near
+/// the knee), the faint lines of a stride that never separates the knees 0.06.
+pub const FAINT_LINE: f64 = 0.1;
 /// Where the hip's Hough band starts along the thigh, fraction of the thigh from the hip: above it the
 /// buttocks (about 0.09 H below the hip joint, 37 % of the 0.245 H thigh) and the other leg's top form the
 /// back of the silhouette, and a line fitted there leans out and reads the hip too wide (+5-10 % on the
@@ -188,12 +196,13 @@ fn hough_widths(
     let prior = model.widths;
     let near = model.near_leg();
     let h = model.track.height_px;
-    let per_frame: Vec<[Option<LinePair>; 4]> = (0..model.track.frames.len())
+    let per_frame: Vec<([Option<LinePair>; 4], f64)> = (0..model.track.frames.len())
         .into_par_iter()
         .flat_map_iter(|k| {
             let f = model.pose(params, k);
             let ev = &raw[k];
             let o = DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64);
+            let knees = [f.left.joints.knee, f.right.joints.knee];
             [(Leg::Left, f.left), (Leg::Right, f.right)]
                 .into_iter()
                 .filter(move |(leg, pose)| {
@@ -205,7 +214,8 @@ fn hough_widths(
                                 && model.occlusion.far_visibility(pose.phase, s, false) > 0.9
                         })
                 })
-                .map(move |(_, pose)| {
+                .map(move |(leg, pose)| {
+                    let other_knee = DVec2::from_array(knees[usize::from(leg == Leg::Left)]) - o;
                     let j = &pose.joints;
                     let (hip, knee, ankle) = (
                         DVec2::from_array(j.hip) - o,
@@ -245,31 +255,42 @@ fn hough_widths(
                             ..p
                         })
                     };
-                    [
-                        at(thigh, -HIP_BAND_START / (1.0 - HIP_BAND_START)),
-                        at(lower_thigh, 1.0),
-                        at(shank, 0.0),
-                        at(shank, 1.0),
-                    ]
+                    // How far the other leg's knee lies across this thigh's axis at the knee (the model's
+                    // pose of both legs), for [`knee_above_pairs`].
+                    let across = (knee - hip).normalize_or_zero().perp();
+                    (
+                        [
+                            at(thigh, -HIP_BAND_START / (1.0 - HIP_BAND_START)),
+                            at(lower_thigh, 1.0),
+                            at(shank, 0.0),
+                            at(shank, 1.0),
+                        ],
+                        (other_knee - knee).dot(across).abs(),
+                    )
                 })
         })
         .collect();
     let mut counts = [0usize; 4];
     let mut m = [0.0f64; 4];
     let fallback = [prior.hip, prior.knee_upper, prior.knee_lower, prior.ankle];
-    for level in 0..4 {
-        let mut pairs: Vec<LinePair> = per_frame.iter().filter_map(|f| f[level]).collect();
-        let strongest = pairs.iter().map(|p| p.strength).fold(0.0, f64::max);
-        pairs.retain(|p| p.strength >= WEAK_PAIR * strongest);
-        // Eq. 4 over the frames that agree: drop widths far from the median (another leg's edge paired in,
-        // a frame where the legs overlap), then the strength-weighted mean.
-        let mut ws: Vec<f64> = pairs.iter().map(|p| p.width).collect();
-        ws.sort_by(f64::total_cmp);
-        if let Some(&med) = ws.get(ws.len() / 2) {
-            pairs.retain(|p| (p.width - med).abs() <= WIDTH_INLIER * med);
-        }
-        counts[level] = pairs.len();
-        m[level] = weighted_width(pairs).unwrap_or(fallback[level]);
+    // The knee above last: its frames may be chosen with the knee below's width.
+    for level in [0, 2, 3, 1] {
+        let (pairs, fallback) =
+            if level == 1 && cfg.knee_above_frames == KneeAboveFrames::ClearOfOtherLeg {
+                let frames: Vec<(Option<LinePair>, f64)> =
+                    per_frame.iter().map(|(f, gap)| (f[1], *gap)).collect();
+                // Where the thigh is never seen clear of the other leg at the knee, the outline is taken
+                // as continuous there (the knee below's width): see `knee_above_pairs`.
+                (knee_above_pairs(&frames, m[2]), m[2])
+            } else {
+                (
+                    per_frame.iter().filter_map(|(f, _)| f[level]).collect(),
+                    fallback[level],
+                )
+            };
+        let (width, n) = eq4_inliers(pairs).unwrap_or((fallback, 0));
+        counts[level] = n;
+        m[level] = width;
     }
     let [hip, knee_upper, knee_lower, ankle] = m;
     let pos = |v: f64, p: f64| if v > 0.2 * p { v } else { p };
@@ -282,6 +303,51 @@ fn hough_widths(
         },
         counts,
     )
+}
+
+/// Eq. 4 over the frames that agree: drop pairs weaker than [`WEAK_PAIR`] of the strongest, then widths
+/// far from the median ([`WIDTH_INLIER`]: another leg's edge paired in, a frame where the legs overlap),
+/// then the strength-weighted mean. The width and the number of pairs averaged, or `None` without pairs.
+fn eq4_inliers(mut pairs: Vec<LinePair>) -> Option<(f64, usize)> {
+    let strongest = pairs.iter().map(|p| p.strength).fold(0.0, f64::max);
+    pairs.retain(|p| p.strength >= WEAK_PAIR * strongest);
+    let mut ws: Vec<f64> = pairs.iter().map(|p| p.width).collect();
+    ws.sort_by(f64::total_cmp);
+    if let Some(&med) = ws.get(ws.len() / 2) {
+        pairs.retain(|p| (p.width - med).abs() <= WIDTH_INLIER * med);
+    }
+    let n = pairs.len();
+    weighted_width(pairs).map(|w| (w, n))
+}
+
+/// The knee-above pairs Eq. 4 may average with [`KneeAboveFrames::ClearOfOtherLeg`]: those of frames where
+/// the other leg's thigh is clear of this one at the knee (METHOD.md 1.5: reject the frames where the legs
+/// overlap), and not faint.
+///
+/// `frames` holds each frame's pair (its width read at the knee) and how far the other leg's knee lies
+/// across this thigh's axis, pixels (the model's pose). The two thighs overlap at the knee while that
+/// distance is less than the leg's width there, taken as the larger of the pair's own width and
+/// `knee_below` (the shank's width at the same knee; a pair that spans both thighs reads wider than the
+/// distance, so it never passes on its own width). Overlapped, the near thigh's inner edge is lost against
+/// the other leg in the same cloth, and the strong pairs are those of the two thighs nearly crossing:
+/// their union, 15-50 % too wide on the synthetic walker's wide trousers.
+///
+/// Of the clear frames, a pair weaker than [`FAINT_LINE`] times the strongest pair of the level in any
+/// frame (overlapped ones too: there both edges of the union are seen whole) is a texture or shading line
+/// where the inner edge would be. When no pair is left, the thigh is never seen apart from the other leg
+/// at the knee (wide trousers on a short stride: the knees at most a width apart), and the caller takes
+/// the outline as continuous at the knee: the knee below's width.
+fn knee_above_pairs(frames: &[(Option<LinePair>, f64)], knee_below: f64) -> Vec<LinePair> {
+    let strongest = frames
+        .iter()
+        .filter_map(|(p, _)| p.map(|p| p.strength))
+        .fold(0.0, f64::max);
+    frames
+        .iter()
+        .filter_map(|&(p, gap)| {
+            p.filter(|p| gap >= p.width.max(knee_below) && p.strength >= FAINT_LINE * strongest)
+        })
+        .collect()
 }
 
 /// Fits the gait model to a sequence's moving edges.
@@ -443,4 +509,54 @@ pub fn estimate_with_evidence(
         },
         evidence,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(width: f64, strength: f64) -> LinePair {
+        LinePair::parallel(width, strength)
+    }
+
+    /// Issue 4 (knee-above width on wide trousers): the strong pairs of frames where the thighs nearly
+    /// cross span both thighs and are left out; the clear frames' pairs give the width; faint lines in
+    /// clear frames are not taken for the inner edge.
+    #[test]
+    fn knee_above_keeps_only_pairs_clear_of_the_other_thigh() {
+        let frames = [
+            // Thighs crossing: the union, strong, 10-50 % too wide.
+            (Some(pair(43.0, 6.3)), 18.5),
+            (Some(pair(48.0, 9.3)), 1.7),
+            (Some(pair(59.0, 5.8)), 9.5),
+            // Knees apart by more than the width: the thigh's own edges.
+            (Some(pair(41.0, 1.6)), 46.0),
+            (Some(pair(39.0, 2.3)), 45.5),
+            // Apart by more than this faint pair's width, but not by the knee below's: overlapped.
+            (Some(pair(20.0, 2.0)), 30.0),
+            // Clear, but a texture line (below a tenth of the strongest pair).
+            (Some(pair(11.0, 0.2)), 46.4),
+            (None, 47.0),
+        ];
+        let kept = knee_above_pairs(&frames, 38.4);
+        let widths: Vec<f64> = kept.iter().map(|p| p.width).collect();
+        assert_eq!(widths, [41.0, 39.0]);
+        let (w, n) = eq4_inliers(kept).unwrap();
+        assert_eq!(n, 2);
+        assert!((w - (41.0 * 1.6 + 39.0 * 2.3) / 3.9).abs() < 1e-9);
+    }
+
+    /// Where the knees never separate by a width, only faint lines are clear of the other leg: no pair is
+    /// kept, and `hough_widths` falls back to the knee below's width.
+    #[test]
+    fn knee_above_has_no_pairs_when_the_knees_never_separate() {
+        let frames = [
+            (Some(pair(50.0, 7.1)), 1.5),
+            (Some(pair(46.0, 6.3)), 4.2),
+            (Some(pair(36.0, 0.5)), 39.3),
+            (Some(pair(32.0, 0.3)), 40.1),
+        ];
+        assert!(knee_above_pairs(&frames, 39.2).is_empty());
+        assert_eq!(eq4_inliers(Vec::new()), None);
+    }
 }
