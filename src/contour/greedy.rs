@@ -102,24 +102,9 @@ pub fn iterate<'a>(
         / segments as f64;
     let r = w.radius;
     let side = (2 * r + 1) as usize;
-    // Neighbourhoods up to 5x5 (radius 2) live on the stack; larger ones on the heap.
-    const STACK: usize = 25;
-    let (mut cand_s, mut terms_s, mut image_s) =
-        ([DVec2::ZERO; STACK], [[0.0f64; 5]; STACK], [0.0f32; STACK]);
-    let (mut cand_h, mut terms_h, mut image_h) = (Vec::new(), Vec::new(), Vec::new());
-    let (cand, terms, image): (&mut [DVec2], &mut [[f64; 5]], &mut [f32]) = if side * side <= STACK
-    {
-        (
-            &mut cand_s[..side * side],
-            &mut terms_s[..side * side],
-            &mut image_s[..side * side],
-        )
-    } else {
-        cand_h.resize(side * side, DVec2::ZERO);
-        terms_h.resize(side * side, [0.0; 5]);
-        image_h.resize(side * side, 0.0);
-        (&mut cand_h[..], &mut terms_h[..], &mut image_h[..])
-    };
+    let mut cand = vec![DVec2::ZERO; side * side];
+    let mut terms = vec![[0.0f64; 5]; side * side];
+    let mut image = vec![0.0f32; side * side];
     let mut moved = 0;
     for i in 0..n {
         let ctx = context(i, points);
@@ -129,7 +114,7 @@ pub fn iterate<'a>(
             *c = v + DVec2::new(f64::from(dx), f64::from(dy));
         }
         ctx.image
-            .sample_bilinear_grid(v.x, v.y, r.unsigned_abs() as usize, image);
+            .sample_bilinear_grid(v.x, v.y, r.unsigned_abs() as usize, &mut image);
         let prev = (i > 0 || closed).then(|| points[(i + n - 1) % n]);
         let next = (i + 1 < n || closed).then(|| points[(i + 1) % n]);
         let (mut imin, mut imax) = (f64::MAX, f64::MIN);

@@ -378,10 +378,10 @@ fn adapt_frame(
             let ci = 2 * li + side;
             let pi = 2 * li + (1 - side);
             // The partner as it is now: the front's update comes first and the back sees it.
-            let partner = legs[pi].clone().unwrap_or_else(|| contours[k][pi].clone());
+            let partner: &[DVec2] = legs[pi].as_deref().unwrap_or(&contours[k][pi]);
             let prev = has_prev.then(|| &contours[k - 1][ci]);
             let next = has_next.then(|| &contours[k + 1][ci]);
-            legs[ci] = update(ci, &mut v, &mut || {
+            let updated = update(ci, &mut v, &mut || {
                 let mut pts: Vec<DVec2> = contours[k][ci].iter().map(|p| *p - o).collect();
                 let m = iterate(&mut pts, Topology::Open, &cfg.leg_weights, |i, _| {
                     let s = i as f64 / (n - 1) as f64;
@@ -399,6 +399,7 @@ fn adapt_frame(
                 });
                 (m, pts)
             });
+            legs[ci] = updated;
         }
     }
     let prev = has_prev.then(|| &bodies[k - 1]);
