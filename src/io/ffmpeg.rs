@@ -203,28 +203,24 @@ impl VideoStream {
         if self.done {
             return None;
         }
-        let mut filled = 0;
-        if let Some(out) = self.stdout.as_mut() {
-            while filled < buf.len() {
-                match out.read(&mut buf[filled..]) {
-                    Ok(0) => break,
-                    Ok(n) => filled += n,
-                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                    Err(e) => {
-                        self.done = true;
-                        return Some(Err(IoError::Read {
-                            path: shown(&self.info.source),
-                            source: e,
-                        }));
-                    }
-                }
+        let read = match self.stdout.as_mut() {
+            Some(out) => out.read_exact(buf),
+            None => Err(std::io::ErrorKind::UnexpectedEof.into()),
+        };
+        match read {
+            Ok(()) => {
+                self.index += 1;
+                Some(Ok(()))
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => self.finish().err().map(Err),
+            Err(e) => {
+                self.done = true;
+                Some(Err(IoError::Read {
+                    path: shown(&self.info.source),
+                    source: e,
+                }))
             }
         }
-        if filled < buf.len() {
-            return self.finish().err().map(Err);
-        }
-        self.index += 1;
-        Some(Ok(()))
     }
 
     fn finish(&mut self) -> Result<(), IoError> {
