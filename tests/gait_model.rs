@@ -8,7 +8,6 @@
 use gaitcap::capture::Capture;
 use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::global::{self, GlobalConfig};
-use gaitcap::model::hough::KneeAboveFrames;
 use gaitcap::model::{self, GaitFit, ModelConfig};
 use gaitcap::preprocess::{self, PreprocessConfig};
 use gaitcap::synth::{self, SynthConfig, Trousers};
@@ -16,17 +15,11 @@ use gaitcap::synth::{self, SynthConfig, Trousers};
 mod common;
 use common::{prior_capture, scene, scene_name, seed_count, sequence};
 
-/// Issue 4's targets on every seed: RMS error of the rigid model, degrees (hip, knee, ankle), and the
-/// relative error of a Hough leg width against the drawn width. Not met on every seed yet (see README.md):
-/// the test prints which seeds miss them and asserts the levels below.
+/// Issue 4's targets, asserted on every scene: RMS error of the rigid model, degrees (hip, knee, ankle), and
+/// the relative error of a Hough leg width against the drawn width. Reached: worst scene rigid hip 5.1,
+/// knee 8.6, ankle 7.4 deg; worst width 9.3 % (the ankle, seed 19 wide), 4.3 % above the knee.
 const TARGET_RIGID_RMS_DEG: [f64; 3] = [6.0, 9.0, 9.0];
 const TARGET_WIDTH_ERROR: f64 = 0.10;
-/// The levels reached with the knee's timing fitted (worst seed rigid hip 5.2, knee 9.9, ankle 7.2 deg; worst
-/// width 14.7 %, the knee above on wide trousers), with a margin of about 1 deg and 2 %: a regression guard.
-const RIGID_RMS_MAX_DEG: [f64; 3] = [6.0, 11.0, 8.0];
-const WIDTH_ERROR_MAX: f64 = 0.17;
-/// The levels but the knee above: within issue 4's 10 % on every seed.
-const WIDTH_LEVELS_AT_TARGET: [bool; 4] = [true, false, true, true];
 
 /// Seeds whose scene is re-rendered with wide trousers besides the 20 scenes of [`scene`] (which give wide
 /// trousers only on seeds 7 and 14): a plain and a cluttered background, both directions, a distractor.
@@ -58,23 +51,12 @@ fn rigid_capture(gait: &GaitFit, truth: &Capture) -> Capture {
     c
 }
 
-/// The default model, or with `GAITCAP_KNEE_ABOVE=clear` the knee-above width from the frames where the
-/// thighs are apart only ([`KneeAboveFrames::ClearOfOtherLeg`], not the default yet: see its doc; the
-/// guards below hold for the default).
-fn model_config() -> ModelConfig {
-    let mut cfg = ModelConfig::default();
-    if std::env::var("GAITCAP_KNEE_ABOVE").is_ok_and(|v| v == "clear") {
-        cfg.hough.knee_above_frames = KneeAboveFrames::ClearOfOtherLeg;
-    }
-    cfg
-}
-
 fn run(cfg: &SynthConfig) -> Row {
     let out = synth::render(cfg).unwrap();
     let seq = sequence(cfg, out.gray);
     let edges = preprocess::moving_edges(&seq, &PreprocessConfig::default()).unwrap();
     let global = global::estimate(&edges, &GlobalConfig::default()).unwrap();
-    let gait = model::estimate(&edges, &global, &model_config()).unwrap();
+    let gait = model::estimate(&edges, &global, &ModelConfig::default()).unwrap();
     let truth = &out.truth;
     let drawn = &truth.extras["person"]["leg_widths_px"];
     let d = |k: &str| drawn[k].as_f64().unwrap();
@@ -110,8 +92,8 @@ fn rel(m: f64, d: f64) -> f64 {
 }
 
 /// 20 seeds of `scene` plus wide-trouser variants: prints the per-seed angle and width tables
-/// (`cargo test --release --test gait_model -- --nocapture`), which scenes miss issue 4's targets, and
-/// asserts the levels reached on every seed.
+/// (`cargo test --release --test gait_model -- --nocapture`) and asserts issue 4's targets on every
+/// scene.
 #[test]
 fn rigid_model_and_leg_widths_per_seed() {
     let n = seed_count();
@@ -196,21 +178,16 @@ fn rigid_model_and_leg_widths_per_seed() {
         let rms = [a.hip.rms, a.knee.rms, a.ankle.rms];
         for (j, name) in ["hip", "knee", "ankle"].iter().enumerate() {
             assert!(
-                rms[j] <= RIGID_RMS_MAX_DEG[j],
+                rms[j] <= TARGET_RIGID_RMS_DEG[j],
                 "{}: rigid {name} RMS {:.2} deg > {}",
                 r.name,
                 rms[j],
-                RIGID_RMS_MAX_DEG[j]
+                TARGET_RIGID_RMS_DEG[j]
             );
         }
         for (i, &(m, d)) in r.widths.iter().enumerate() {
-            let max = if WIDTH_LEVELS_AT_TARGET[i] {
-                TARGET_WIDTH_ERROR
-            } else {
-                WIDTH_ERROR_MAX
-            };
             assert!(
-                rel(m, d).abs() <= max,
+                rel(m, d).abs() <= TARGET_WIDTH_ERROR,
                 "{}: {} width {m:.1} px against {d:.1} px drawn",
                 r.name,
                 level[i]

@@ -1,17 +1,17 @@
 //! Re-estimating the skeletal model from the contours (the paper's second pass) and combining measurement
 //! and model into the final per-frame angles.
 //!
-//! The global model's parameters (phase, period, per-joint offset and amplitude) are re-fitted to the angles
-//! measured from the contours by weighted least squares, each frame weighted by how well its legs are seen,
-//! "relying on the averaging process to eliminate poor contour extractions". The final angle of a leg in a
-//! frame is the measured one where the leg is visible and well supported by edges, and leans on the re-fitted
-//! model where the occlusion model says it is hidden.
+//! The global model's parameters (phase, period, per-joint offset and amplitude, the knee's swing hump) are
+//! re-fitted to the angles measured from the contours by weighted least squares, each frame weighted by how
+//! well its legs are seen, "relying on the averaging process to eliminate poor contour extractions". The
+//! final angle of a leg in a frame is the measured one where the leg is visible and well supported by edges,
+//! and leans on the re-fitted model where the occlusion model says it is hidden.
 
 use serde::{Deserialize, Serialize};
 
 use super::{ContourFrame, MeasuredLeg};
 use crate::angles::wrap_deg;
-use crate::model::fit::{GaitParams, Model, RigidFrame};
+use crate::model::fit::{FitConfig, GaitParams, Model, RigidFrame};
 
 /// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below
 /// it, trust falls linearly to zero at [`SUPPORT_NONE`]. Measured on the synthetic walker: converged
@@ -68,6 +68,8 @@ pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) ->
     let mut p = start;
     let mut e = misfit(model, &p, contours);
     let period = model.track.period_frames;
+    // The knee's swing hump within the rigid fit's bounds.
+    let swing_bounds = FitConfig::default().knee_swing_bounds;
     let mut steps = [
         0.02 * period,
         0.005 * period,
@@ -76,6 +78,7 @@ pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) ->
         2.0,
         0.05,
         2.0,
+        0.05,
         0.05,
     ];
     for _ in 0..12 {
@@ -92,12 +95,15 @@ pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) ->
                     4 => q.knee.offset_deg += d,
                     5 => q.knee.scale += d,
                     6 => q.ankle.offset_deg += d,
-                    _ => q.ankle.scale += d,
+                    7 => q.ankle.scale += d,
+                    _ => q.knee.swing_scale += d,
                 }
                 q.period_frames = q.period_frames.clamp(0.85 * period, 1.15 * period);
                 for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
                     adj.scale = adj.scale.clamp(0.4, 1.8);
                 }
+                let [lo, hi] = swing_bounds;
+                q.knee.swing_scale = q.knee.swing_scale.clamp(lo, hi);
                 let eq = misfit(model, &q, contours);
                 if eq < e {
                     e = eq;

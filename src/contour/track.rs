@@ -39,8 +39,16 @@ pub struct TrackConfig {
     /// Cost of a change of offset between consecutive frames, per squared degree, in units of mean edge
     /// evidence (0..1): a 4 deg jump costs as much as 0.02 of evidence.
     pub smoothness: f64,
-    /// Pull towards the model, per squared degree of offset, to break ties where the image says nothing.
+    /// Pull towards the model, per squared degree of offset, to break ties where the image says nothing
+    /// (the knee's offsets count a quarter).
     pub prior: f64,
+    /// Pull of the thigh towards the model, per squared degree of offset: the rigid model's thigh angle is
+    /// good to 2.6 deg RMS on the synthetic walker (issue 4), and a thigh free to follow the edges of each
+    /// frame was drawn to clutter (tracked hip 3.0 deg RMS, worse than the model it started from). At 16
+    /// times [`Self::prior`] a 5 deg offset must gain 0.04 of mean edge evidence: the final hip went from
+    /// 2.69 to 2.56 deg RMS over the 20 synthetic scenes and the knee from 3.10 to 3.02 (ankle 4.63 to 4.74).
+    #[serde(default = "default_hip_prior")]
+    pub hip_prior: f64,
     /// Outline points per side.
     pub points: usize,
 }
@@ -56,9 +64,14 @@ impl Default for TrackConfig {
             ankle_step_deg: 2.0,
             smoothness: 0.02 / 16.0,
             prior: 0.0001,
+            hip_prior: default_hip_prior(),
             points: 12,
         }
     }
+}
+
+fn default_hip_prior() -> f64 {
+    0.0016
 }
 
 fn grid(range: f64, step: f64) -> Vec<f64> {
@@ -263,7 +276,9 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
                         let ankle = knee + g.shank * segment_direction(hip_deg - knee_deg, dir);
                         let shank = SegmentOutline::new(knee, ankle, dir);
                         let e = (split..levels.len()).fold(thigh, |e, i| e + term(i, &shank));
-                        row.push(e / wsum / norm - cfg.prior * (dh * dh + 0.25 * dk * dk));
+                        row.push(
+                            e / wsum / norm - cfg.hip_prior * dh * dh - cfg.prior * 0.25 * dk * dk,
+                        );
                     }
                 }
                 row

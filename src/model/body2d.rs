@@ -57,6 +57,17 @@ impl LegWidths {
     }
 }
 
+/// How much of the thigh's and the shank's back edges (fractions of each segment, from the knee) lies
+/// inside the other segment at a knee bent by `knee_deg`: the two back edges meet at a corner
+/// `r tan(knee/2)` from the knee along each axis, `r` the half width at the knee, and past it each edge
+/// runs inside the other segment's body, where the image has no edge. The front edges meet at the mitre
+/// point the outline reaches anyway. At most half of a segment; 0 for a straight or hyperextended knee.
+pub fn inner_knee_cut(widths: &LegWidths, g: &LegGeometry, knee_deg: f64) -> [f64; 2] {
+    let r = 0.25 * (widths.knee_upper + widths.knee_lower);
+    let corner = r * (0.5 * knee_deg.max(0.0).to_radians()).tan();
+    [(corner / g.thigh).min(0.5), (corner / g.shank).min(0.5)]
+}
+
 /// Segment lengths of one leg in pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LegGeometry {
@@ -217,6 +228,28 @@ mod tests {
     use super::*;
     use crate::angles::leg_angles;
     use crate::body::WINTER;
+
+    /// The back edges of a bent leg, trimmed by `inner_knee_cut`, meet at one corner.
+    #[test]
+    fn inner_knee_cut_ends_both_back_edges_at_their_corner() {
+        let g = LegGeometry::new(&WINTER, 300.0);
+        let widths = LegWidths {
+            knee_upper: 30.0,
+            knee_lower: 30.0,
+            ..LegWidths::prior(&WINTER, 300.0)
+        };
+        assert_eq!(inner_knee_cut(&widths, &g, 0.0), [0.0, 0.0]);
+        assert_eq!(inner_knee_cut(&widths, &g, -3.0), [0.0, 0.0]);
+        for knee in [20.0, 45.0, 70.0] {
+            let j = leg_joints(DVec2::new(100.0, 50.0), 10.0, knee, 0.0, &g, 1);
+            let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
+            let (hip, kn, ankle) = (v(j.hip), v(j.knee), v(j.ankle));
+            let [ct, cs] = inner_knee_cut(&widths, &g, knee);
+            let thigh = SegmentOutline::new(hip, kn, 1).point(1.0 - ct, 30.0).1;
+            let shank = SegmentOutline::new(kn, ankle, 1).point(cs, 30.0).1;
+            assert!((thigh - shank).length() < 1e-9, "{knee}: {thigh} {shank}");
+        }
+    }
 
     #[test]
     fn forward_kinematics_inverts_the_angle_formulas() {

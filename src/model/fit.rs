@@ -2,11 +2,14 @@
 //!
 //! The normative hip, knee and ankle curves ([`NormativeCurves`]) are scaled in time to the walker's gait
 //! period and phase (Hermite splines, [`super::hermite`]) and then adapted to the individual: per joint an
-//! amplitude scale and an offset (and for the knee a timing shift), plus the phase, the period and the pelvis
-//! offset, are refined so that the model's leg outlines and soles (Fig. 5a) lie on the moving edges of the
-//! whole sequence. Both legs share the
-//! same curves half a cycle apart, as the paper assumes; the far leg's points are weighted by the occlusion
-//! model (Fig. 6) so its hidden parts cast no vote, which is also what tells the near leg from the far one.
+//! amplitude scale and an offset (and for the knee a timing shift and a separate scale of its swing hump,
+//! peak swing and stance flexion being separate clinical parameters), plus the phase, the period and the
+//! pelvis offset, are refined so that the model's leg outlines and soles (Fig. 5a) lie on the moving edges
+//! of the whole sequence. The back edges of a bent knee stop at its inner corner, where they meet
+//! ([`inner_knee_cut`]): past it they would lie inside the other segment and pull the fit towards a
+//! straighter knee. Both legs share the same curves half a cycle apart, as the paper assumes; the far leg's
+//! points are weighted by the occlusion model (Fig. 6) so its hidden parts cast no vote, which is also what
+//! tells the near leg from the far one.
 //!
 //! Pelvic axial rotation follows Eq. 2 (`A_p cos(w t + phi)`, A_p = 5 deg) and the vertical oscillation Eq. 3
 //! (a sinusoid at twice the stride frequency, amplitude 0.013 H, body lowest just after each heel strike).
@@ -18,7 +21,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::body2d::{
-    hip_positions, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths, SegmentOutline,
+    hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
+    SegmentOutline,
 };
 use super::evidence::FrameEvidence;
 use super::normative::NormativeCurves;
@@ -46,8 +50,9 @@ pub enum Leg {
     Right,
 }
 
-/// Offset, amplitude scale and timing of one joint's curve:
-/// `angle(phase) = mean + offset + scale (curve(phase - shift) - mean)`.
+/// Offset, amplitude scale and timing of one joint's curve: with `c(q)` the curve at `q = phase - shift`,
+/// `angle = mean + offset + scale (c(q) - mean) + scale (swing_scale - 1) w(q) (c(q) - min)`, where `w` is
+/// [`swing_weight`] and `min` the curve's lowest knot (the last term only for the knee).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointAdjust {
     /// Added to the curve, degrees.
@@ -57,6 +62,16 @@ pub struct JointAdjust {
     /// Delay of the curve against the leg's gait phase, fraction of the cycle (negative: earlier).
     #[serde(default)]
     pub shift: f64,
+    /// Multiplies the swing hump of the knee (its rise above the curve's minimum in swing) on top of
+    /// `scale`: peak knee flexion in swing and in stance are separate clinical gait parameters that vary
+    /// apart (swing flexion with toe clearance and speed). 1 leaves the curve's shape; used for the knee
+    /// only.
+    #[serde(default = "one")]
+    pub swing_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Default for JointAdjust {
@@ -65,8 +80,23 @@ impl Default for JointAdjust {
             offset_deg: 0.0,
             scale: 1.0,
             shift: 0.0,
+            swing_scale: 1.0,
         }
     }
+}
+
+/// Where in the leg's cycle the knee's swing hump is, in [0, 1]: 0 through loading response and mid
+/// stance, rising over 40-50 % (the knee's late-stance minimum in the Schwartz and Winter curves is at
+/// 40-45 %, toe-off at 59-62 %), 1 through swing, falling over 90-100 % as the knee extends for heel strike
+/// (a smoothstep at each end, so the knee curve stays smooth). The hump's rise above the curve minimum is
+/// small at both ends, so where exactly the ramps lie matters little.
+pub fn swing_weight(phase: f64) -> f64 {
+    let smooth = |x: f64| {
+        let x = x.clamp(0.0, 1.0);
+        x * x * (3.0 - 2.0 * x)
+    };
+    let q = phase.rem_euclid(1.0);
+    smooth((q - 0.4) / 0.1) * (1.0 - smooth((q - 0.9) / 0.1))
 }
 
 /// The parameters of the rigid model.
@@ -156,6 +186,14 @@ pub struct FitConfig {
     /// Bound on the knee's timing shift, fraction of the cycle: a few times the 2 % between the swing peaks
     /// of the Schwartz (72 %) and Winter (70 %) curves, and the toe-off range above.
     pub knee_shift_bound: f64,
+    /// Whether the knee's swing hump is scaled apart from the rest of its curve ([`JointAdjust::swing_scale`]).
+    /// The synthetic walker's swing knee flexes up to 20 deg past what one scale gives (a larger swing
+    /// for toe clearance on the same stance flexion); with it the rigid knee's mean RMS over 23 synthetic
+    /// scenes went from 6.50 to 5.13 deg and its worst scene from 9.9 to 8.6.
+    pub knee_swing: bool,
+    /// Bounds on [`JointAdjust::swing_scale`]: a stiff-knee gait flexes about 0.6 of the normal 60 deg in
+    /// swing; 1.5 reaches 85 deg, beyond normal walking's fastest.
+    pub knee_swing_bounds: [f64; 2],
 }
 
 impl Default for FitConfig {
@@ -169,6 +207,8 @@ impl Default for FitConfig {
             offset_bound_deg: 25.0,
             knee_timing: true,
             knee_shift_bound: 0.06,
+            knee_swing: true,
+            knee_swing_bounds: [0.6, 1.5],
         }
     }
 }
@@ -218,8 +258,14 @@ impl<'a> Model<'a> {
 
     fn angle(&self, adj: &JointAdjust, curve: &super::hermite::PeriodicSpline, phase: f64) -> f64 {
         let mean = curve.mean();
-        mean + adj.offset_deg
-            + adj.scale * (curve.sample((phase - adj.shift).rem_euclid(1.0)) - mean)
+        let q = (phase - adj.shift).rem_euclid(1.0);
+        let c = curve.sample(q);
+        let swing = if adj.swing_scale == 1.0 {
+            0.0
+        } else {
+            (adj.swing_scale - 1.0) * swing_weight(q) * (c - curve.min())
+        };
+        mean + adj.offset_deg + adj.scale * (c - mean + swing)
     }
 
     /// Poses the model at track sample `k` (frame `track.frames[k]`).
@@ -330,9 +376,19 @@ impl<'a> Model<'a> {
                 SegmentOutline::new(knee, ankle, dir),
             ];
             let hidden = far.then(|| self.occlusion.far_at(pose.phase));
+            // The back edges end at the bent knee's inner corner: their points are spread over the edge
+            // up to it, so a bent knee puts none inside the leg (which biased the fit towards a straighter
+            // knee in swing: 15-20 deg too little flexion on wide trousers).
+            let [cut_thigh, cut_shank] =
+                inner_knee_cut(&self.widths, &self.geometry, pose.knee_deg);
             for side in [true, false] {
                 for i in 0..nn {
                     let (upper, u) = outline_level(i, nn);
+                    let u = match (side, upper) {
+                        (true, _) => u,
+                        (false, true) => u * (1.0 - cut_thigh),
+                        (false, false) => cut_shank + u * (1.0 - cut_shank),
+                    };
                     let (f, bk) =
                         segments[usize::from(!upper)].point(u, self.widths.along(upper, u));
                     let p = if side { f } else { bk };
@@ -419,6 +475,8 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
         .knee
         .shift
         .clamp(-cfg.knee_shift_bound, cfg.knee_shift_bound);
+    let [lo, hi] = cfg.knee_swing_bounds;
+    p.knee.swing_scale = p.knee.swing_scale.clamp(lo, hi);
     let t = track.period_frames;
     p.period_frames = p.period_frames.clamp(0.85 * t, 1.15 * t);
     let bound = 0.1 * track.height_px;
@@ -527,14 +585,16 @@ pub fn refine(
         3.0,
         0.1,
         0.01,
+        0.1,
     ];
-    let n_params = if cfg.knee_timing {
-        steps.len()
-    } else {
-        steps.len() - 1
+    // The knee's timing and swing hump only where the config fits them.
+    let active = |i: usize| match i {
+        10 => cfg.knee_timing,
+        11 => cfg.knee_swing,
+        _ => true,
     };
     for _ in 0..cfg.rounds {
-        for (i, step) in steps.iter_mut().enumerate().take(n_params) {
+        for (i, step) in steps.iter_mut().enumerate().filter(|(i, _)| active(*i)) {
             // Forward if that improves, else backward if that does, else a shorter step.
             let moves = [1.0, -1.0].map(|sign| {
                 let mut q = p;
@@ -550,7 +610,8 @@ pub fn refine(
                     7 => q.knee.scale += d,
                     8 => q.ankle.offset_deg += d,
                     9 => q.ankle.scale += d,
-                    _ => q.knee.shift += d,
+                    10 => q.knee.shift += d,
+                    _ => q.knee.swing_scale += d,
                 }
                 clamp_params(&mut q, cfg, track);
                 q
@@ -690,5 +751,92 @@ mod tests {
             assert_eq!(p_fixed.knee.shift, 0.0);
             assert!(s > s_fixed, "{s} vs {s_fixed}");
         });
+    }
+
+    fn with_swing(swing_scale: f64) -> GaitParams {
+        let mut p = params(0.0);
+        p.knee.swing_scale = swing_scale;
+        p
+    }
+
+    /// The swing scale leaves loading response and mid stance alone and raises the swing peak by its share
+    /// of the hump above the curve's minimum.
+    #[test]
+    fn swing_scale_changes_the_knee_in_swing_only() {
+        with_model(|model| {
+            let curve = &model.curves.knee.mean;
+            let (plain, big) = (with_swing(1.0), with_swing(1.3));
+            let mut peak_gain: f64 = 0.0;
+            for k in 0..model.track.frames.len() {
+                let (a, b) = (model.pose(&plain, k), model.pose(&big, k));
+                for (pa, pb) in [(&a.right, &b.right), (&a.left, &b.left)] {
+                    let d = pb.knee_deg - pa.knee_deg;
+                    if pa.phase < 0.4 {
+                        assert_eq!(d, 0.0, "stance at phase {}", pa.phase);
+                    }
+                    let expected =
+                        0.3 * swing_weight(pa.phase) * (curve.sample(pa.phase) - curve.min());
+                    assert!((d - expected).abs() < 1e-9, "phase {}", pa.phase);
+                    assert!(d >= -1e-9);
+                    peak_gain = peak_gain.max(d);
+                    assert_eq!(pb.hip_deg, pa.hip_deg);
+                    assert_eq!(pb.ankle_deg, pa.ankle_deg);
+                }
+            }
+            // The Schwartz swing peak is about 60 deg over a minimum near 5: 0.3 of that is about 16 deg.
+            assert!(peak_gain > 14.0 && peak_gain < 19.0, "{peak_gain}");
+        });
+    }
+
+    /// A knee that flexes 16 deg further in swing than the curve: fitted with the swing scale, the knee
+    /// follows it (scale, offset and swing scale trade off a little, so the angles are compared, not the
+    /// parameters); without it, the fit cannot.
+    #[test]
+    fn refine_recovers_the_knee_swing_hump_only_when_asked() {
+        with_model(|model| {
+            let truth = with_swing(1.3);
+            let ev = evidence(model, &truth);
+            let knee_rms = |p: &GaitParams| {
+                let n = model.track.frames.len();
+                let sq: f64 = (0..n)
+                    .map(|k| {
+                        let (a, b) = (model.pose(p, k), model.pose(&truth, k));
+                        (a.right.knee_deg - b.right.knee_deg).powi(2)
+                            + (a.left.knee_deg - b.left.knee_deg).powi(2)
+                    })
+                    .sum();
+                (sq / (2 * n) as f64).sqrt()
+            };
+            let (s, p) = refine(model, &ev, &FitConfig::default(), with_swing(1.0));
+            assert!(p.knee.swing_scale > 1.1, "{p:?}");
+            let fixed = FitConfig {
+                knee_swing: false,
+                ..FitConfig::default()
+            };
+            let (s_fixed, p_fixed) = refine(model, &ev, &fixed, with_swing(1.0));
+            assert_eq!(p_fixed.knee.swing_scale, 1.0);
+            assert!(s > s_fixed, "{s} vs {s_fixed}");
+            let (rms, rms_fixed) = (knee_rms(&p), knee_rms(&p_fixed));
+            assert!(rms < 1.0 && rms < 0.3 * rms_fixed, "{rms} vs {rms_fixed}");
+        });
+    }
+
+    #[test]
+    fn swing_weight_is_zero_in_stance_one_in_swing_and_smooth() {
+        assert_eq!(swing_weight(0.0), 0.0);
+        assert_eq!(swing_weight(0.2), 0.0);
+        assert_eq!(swing_weight(0.4), 0.0);
+        assert_eq!(swing_weight(0.5), 1.0);
+        assert_eq!(swing_weight(0.75), 1.0);
+        assert_eq!(swing_weight(0.9), 1.0);
+        assert_eq!(swing_weight(1.0), 0.0);
+        assert_eq!(swing_weight(1.75), 1.0);
+        for i in 0..1000 {
+            let q = f64::from(i) / 1000.0;
+            assert!(
+                (swing_weight(q + 0.001) - swing_weight(q)).abs() < 0.016,
+                "{q}"
+            );
+        }
     }
 }

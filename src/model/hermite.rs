@@ -85,6 +85,11 @@ impl PeriodicSpline {
         d * n
     }
 
+    /// The lowest knot (the spline may dip a little below it between knots).
+    pub fn min(&self) -> f64 {
+        self.values.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
     /// Mean over one cycle (exact for the spline: the mean of the knots).
     pub fn mean(&self) -> f64 {
         self.values.iter().sum::<f64>() / self.values.len() as f64

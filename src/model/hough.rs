@@ -57,18 +57,17 @@ pub struct HoughConfig {
 /// Where the other leg is in the same cloth its thigh hides this thigh's inner edge wherever the two
 /// overlap, and the strong pairs come from frames where the thighs nearly cross: the pair spans both, and
 /// on the synthetic walker's wide trousers the knee above reads up to 14.7 % too wide with [`Self::All`].
-/// [`Self::ClearOfOtherLeg`] (METHOD.md 1.5: reject the frames where the legs overlap) measures it within
-/// 4.3 % on every scene, but the rigid model refitted with those widths (`model::estimate`) then fits the
-/// knee worse on two wide-trouser scenes (the rigid knee RMS 5.4 -> 14.8 deg and 8.2 -> 12.6 deg on
-/// seeds 10 and 19 wide; it needs the knee above 2-3 % wider than drawn there), so it is not the default
-/// until that fit is made robust to it.
+/// [`Self::ClearOfOtherLeg`] (METHOD.md 1.5: reject the frames where the legs overlap), the default,
+/// measures it within 4.3 % on every scene. (Before the fit's outline stopped the back edges at the bent
+/// knee's inner corner, `body2d::inner_knee_cut`, the rigid fit refitted with those accurate widths lost
+/// the knee on two wide-trouser scenes.)
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum KneeAboveFrames {
     /// Every frame's pair, like the other levels.
-    #[default]
     All,
     /// Only frames where the other leg's thigh is clear of this one at the knee, by the model's pose; where
     /// no frame is, the knee below's width (the outline taken as continuous at the knee).
+    #[default]
     ClearOfOtherLeg,
 }
 
@@ -84,7 +83,7 @@ impl Default for HoughConfig {
             band_margin_px: 3.0,
             inner_edge_ratio: 0.4,
             edge_cluster_px: 2.0,
-            knee_above_frames: KneeAboveFrames::All,
+            knee_above_frames: KneeAboveFrames::ClearOfOtherLeg,
         }
     }
 }

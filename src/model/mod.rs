@@ -412,6 +412,7 @@ pub fn estimate_with_evidence(
     // their widths worse (hip +13 %, knee below -16 % on one synthetic scene), and it costs score calls.
     let first_cfg = FitConfig {
         knee_timing: false,
+        knee_swing: false,
         ..cfg.fit.clone()
     };
     let (first, raw) = rayon::join(
