@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{ContourFrame, MeasuredLeg};
 use crate::angles::wrap_deg;
-use crate::model::fit::{FitConfig, GaitParams, Model, RigidFrame};
+use crate::model::fit::{coordinate_descent, FitConfig, GaitParams, Model, Param, RigidFrame};
 
 /// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below
 /// it, trust falls linearly to zero at [`SUPPORT_NONE`]. Measured on the synthetic walker: converged
@@ -63,61 +63,34 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
         .sum()
 }
 
-/// Re-fits the model's parameters to the measured angles (coordinate descent from `start`).
+/// Re-fits the model's parameters to the measured angles (coordinate descent from `start`, minimising
+/// [`misfit`]).
 pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) -> GaitParams {
-    let mut p = start;
-    let mut e = misfit(model, &p, contours);
     let period = model.track.period_frames;
     // The knee's swing hump within the rigid fit's bounds.
-    let swing_bounds = FitConfig::default().knee_swing_bounds;
+    let [swing_lo, swing_hi] = FitConfig::default().knee_swing_bounds;
     let mut steps = [
-        0.02 * period,
-        0.005 * period,
-        2.0,
-        0.05,
-        2.0,
-        0.05,
-        2.0,
-        0.05,
-        0.05,
+        (Param::HeelStrike, 0.02 * period),
+        (Param::Period, 0.005 * period),
+        (Param::HipOffset, 2.0),
+        (Param::HipScale, 0.05),
+        (Param::KneeOffset, 2.0),
+        (Param::KneeScale, 0.05),
+        (Param::AnkleOffset, 2.0),
+        (Param::AnkleScale, 0.05),
+        (Param::KneeSwing, 0.05),
     ];
-    for _ in 0..12 {
-        for (i, step) in steps.iter_mut().enumerate() {
-            let mut improved = false;
-            for sign in [1.0, -1.0] {
-                let mut q = p;
-                let d = sign * *step;
-                match i {
-                    0 => q.right_heel_strike += d,
-                    1 => q.period_frames += d,
-                    2 => q.hip.offset_deg += d,
-                    3 => q.hip.scale += d,
-                    4 => q.knee.offset_deg += d,
-                    5 => q.knee.scale += d,
-                    6 => q.ankle.offset_deg += d,
-                    7 => q.ankle.scale += d,
-                    _ => q.knee.swing_scale += d,
-                }
-                q.period_frames = q.period_frames.clamp(0.85 * period, 1.15 * period);
-                for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
-                    adj.scale = adj.scale.clamp(0.4, 1.8);
-                }
-                let [lo, hi] = swing_bounds;
-                q.knee.swing_scale = q.knee.swing_scale.clamp(lo, hi);
-                let eq = misfit(model, &q, contours);
-                if eq < e {
-                    e = eq;
-                    p = q;
-                    improved = true;
-                    break;
-                }
-            }
-            if !improved {
-                *step *= 0.5;
-            }
+    let clamp = |q: &mut GaitParams| {
+        q.period_frames = q.period_frames.clamp(0.85 * period, 1.15 * period);
+        for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
+            adj.scale = adj.scale.clamp(0.4, 1.8);
         }
-    }
-    p
+        q.knee.swing_scale = q.knee.swing_scale.clamp(swing_lo, swing_hi);
+    };
+    coordinate_descent(start, &mut steps, 12, clamp, |q| {
+        -misfit(model, q, contours)
+    })
+    .1
 }
 
 /// Final per-frame angles: measurement where trusted, the (re-fitted) model elsewhere, blended by

@@ -116,6 +116,57 @@ pub struct GaitParams {
     pub ankle: JointAdjust,
 }
 
+/// One adjustable parameter of [`GaitParams`], for the coordinate descents over them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Param {
+    /// [`GaitParams::right_heel_strike`].
+    HeelStrike,
+    /// [`GaitParams::period_frames`].
+    Period,
+    /// [`GaitParams::pelvis_offset_px`], x.
+    PelvisX,
+    /// [`GaitParams::pelvis_offset_px`], y.
+    PelvisY,
+    /// The hip's [`JointAdjust::offset_deg`].
+    HipOffset,
+    /// The hip's [`JointAdjust::scale`].
+    HipScale,
+    /// The knee's [`JointAdjust::offset_deg`].
+    KneeOffset,
+    /// The knee's [`JointAdjust::scale`].
+    KneeScale,
+    /// The ankle's [`JointAdjust::offset_deg`].
+    AnkleOffset,
+    /// The ankle's [`JointAdjust::scale`].
+    AnkleScale,
+    /// The knee's [`JointAdjust::shift`].
+    KneeShift,
+    /// The knee's [`JointAdjust::swing_scale`].
+    KneeSwing,
+}
+
+impl GaitParams {
+    /// These parameters with `param` changed by `d` (not clamped).
+    pub fn nudged(mut self, param: Param, d: f64) -> Self {
+        let v = match param {
+            Param::HeelStrike => &mut self.right_heel_strike,
+            Param::Period => &mut self.period_frames,
+            Param::PelvisX => &mut self.pelvis_offset_px[0],
+            Param::PelvisY => &mut self.pelvis_offset_px[1],
+            Param::HipOffset => &mut self.hip.offset_deg,
+            Param::HipScale => &mut self.hip.scale,
+            Param::KneeOffset => &mut self.knee.offset_deg,
+            Param::KneeScale => &mut self.knee.scale,
+            Param::AnkleOffset => &mut self.ankle.offset_deg,
+            Param::AnkleScale => &mut self.ankle.scale,
+            Param::KneeShift => &mut self.knee.shift,
+            Param::KneeSwing => &mut self.knee.swing_scale,
+        };
+        *v += d;
+        self
+    }
+}
+
 /// The walker's track as global motion estimates it: what the fit starts from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Track {
@@ -560,65 +611,30 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
     }
 }
 
-/// Coordinate descent with shrinking steps on every parameter from `start`; returns the score and the
-/// parameters.
-pub fn refine(
-    model: &Model<'_>,
-    evidence: &[FrameEvidence],
-    cfg: &FitConfig,
+/// Coordinate descent with shrinking steps over the parameters `steps` lists with their first steps: in
+/// each of `rounds` rounds, every parameter in turn is moved forward by its step if that raises
+/// `objective`, else backward if that does, else its step is halved. `clamp` brings moved parameters back
+/// within their bounds. Returns the objective and the parameters reached. Shared by the rigid fit to the
+/// edges ([`refine`]) and the re-estimation from the contours (`contour::reestimate::refit`).
+pub fn coordinate_descent(
     start: GaitParams,
+    steps: &mut [(Param, f64)],
+    rounds: usize,
+    clamp: impl Fn(&mut GaitParams),
+    objective: impl Fn(&GaitParams) -> f64,
 ) -> (f64, GaitParams) {
-    let track = model.track;
-    let period = track.period_frames;
     let mut p = start;
-    let mut s = model.score(&p, evidence, cfg);
-    let h = track.height_px;
-    let mut steps = [
-        0.04 * period,
-        0.01 * period,
-        0.01 * h,
-        0.01 * h,
-        3.0,
-        0.1,
-        3.0,
-        0.1,
-        3.0,
-        0.1,
-        0.01,
-        0.1,
-    ];
-    // The knee's timing and swing hump only where the config fits them.
-    let active = |i: usize| match i {
-        10 => cfg.knee_timing,
-        11 => cfg.knee_swing,
-        _ => true,
-    };
-    for _ in 0..cfg.rounds {
-        for (i, step) in steps.iter_mut().enumerate().filter(|(i, _)| active(*i)) {
+    let mut s = objective(&p);
+    for _ in 0..rounds {
+        for (param, step) in steps.iter_mut() {
             // Forward if that improves, else backward if that does, else a shorter step.
-            let moves = [1.0, -1.0].map(|sign| {
-                let mut q = p;
-                let d = sign * *step;
-                match i {
-                    0 => q.right_heel_strike += d,
-                    1 => q.period_frames += d,
-                    2 => q.pelvis_offset_px[0] += d,
-                    3 => q.pelvis_offset_px[1] += d,
-                    4 => q.hip.offset_deg += d,
-                    5 => q.hip.scale += d,
-                    6 => q.knee.offset_deg += d,
-                    7 => q.knee.scale += d,
-                    8 => q.ankle.offset_deg += d,
-                    9 => q.ankle.scale += d,
-                    10 => q.knee.shift += d,
-                    _ => q.knee.swing_scale += d,
-                }
-                clamp_params(&mut q, cfg, track);
-                q
-            });
-            let better = moves
-                .iter()
-                .map(|q| (model.score(q, evidence, cfg), *q))
+            let better = [1.0, -1.0]
+                .into_iter()
+                .map(|sign| {
+                    let mut q = p.nudged(*param, sign * *step);
+                    clamp(&mut q);
+                    (objective(&q), q)
+                })
                 .find(|(sq, _)| *sq > s);
             match better {
                 Some(m) => (s, p) = m,
@@ -627,6 +643,45 @@ pub fn refine(
         }
     }
     (s, p)
+}
+
+/// Coordinate descent ([`coordinate_descent`]) on every parameter of the rigid model from `start`, scored
+/// by [`Model::score`]; returns the score and the parameters.
+pub fn refine(
+    model: &Model<'_>,
+    evidence: &[FrameEvidence],
+    cfg: &FitConfig,
+    start: GaitParams,
+) -> (f64, GaitParams) {
+    let track = model.track;
+    let period = track.period_frames;
+    let h = track.height_px;
+    let mut steps = vec![
+        (Param::HeelStrike, 0.04 * period),
+        (Param::Period, 0.01 * period),
+        (Param::PelvisX, 0.01 * h),
+        (Param::PelvisY, 0.01 * h),
+        (Param::HipOffset, 3.0),
+        (Param::HipScale, 0.1),
+        (Param::KneeOffset, 3.0),
+        (Param::KneeScale, 0.1),
+        (Param::AnkleOffset, 3.0),
+        (Param::AnkleScale, 0.1),
+    ];
+    // The knee's timing and swing hump only where the config fits them.
+    if cfg.knee_timing {
+        steps.push((Param::KneeShift, 0.01));
+    }
+    if cfg.knee_swing {
+        steps.push((Param::KneeSwing, 0.1));
+    }
+    coordinate_descent(
+        start,
+        &mut steps,
+        cfg.rounds,
+        |q| clamp_params(q, cfg, track),
+        |q| model.score(q, evidence, cfg),
+    )
 }
 
 #[cfg(test)]
