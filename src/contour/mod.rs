@@ -13,8 +13,9 @@
 //! paper's in-order sweep: a frame's temporal term reads only its two neighbours, so the frames of one
 //! parity are independent and run in parallel, and the result does not depend on the thread count).
 //! The leg angles are then measured from each leg's contour midline (a line fitted to the thigh part and one
-//! to the shank part), and the foot's angle by a local search of the sole and instep lines against the
-//! edges, since the contours end at the ankle (the paper does not model the foot).
+//! to the shank part). The contours end at the ankle (the paper does not model the foot): the foot keeps
+//! the image direction the pose tracker found on the sole's edges ([`track`]), its ankle angle taken
+//! against the measured shank.
 
 pub mod greedy;
 pub mod reestimate;
@@ -27,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
 use crate::angles::{segment_angle_deg, wrap_deg};
 use crate::body::Proportions;
-use crate::model::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
+use crate::model::body2d::{leg_outline, LegWidths};
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
 use crate::model::occlusion::Occlusion;
@@ -48,11 +49,6 @@ pub struct ContourConfig {
     pub max_iterations: usize,
     /// Stop when fewer than this fraction of all points moved in an iteration (METHOD.md 4: about 2 %).
     pub converged_fraction: f64,
-    /// Half range of the foot-angle search about the model's angle, degrees.
-    pub foot_search_deg: f64,
-    /// Weight of the prior in the foot search, per degree of departure from the model (in units of edge
-    /// strength): keeps the foot from swinging to clutter when its edges are weak.
-    pub foot_prior_per_deg: f64,
 }
 
 impl Default for ContourConfig {
@@ -67,8 +63,6 @@ impl Default for ContourConfig {
             body_points: 24,
             max_iterations: 40,
             converged_fraction: 0.02,
-            foot_search_deg: 25.0,
-            foot_prior_per_deg: 0.002,
         }
     }
 }
@@ -258,15 +252,7 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             let f = &input.frames[k];
             let ev = &input.evidence[k];
             let measure = |leg: Leg, front: &[DVec2], back: &[DVec2]| {
-                measure_leg(
-                    input,
-                    cfg,
-                    ev,
-                    leg_of(f, leg),
-                    leg != input.near,
-                    front,
-                    back,
-                )
+                measure_leg(input, ev, leg_of(f, leg), leg != input.near, front, back)
             };
             let c = &contours[k];
             ContourFrame {
@@ -429,11 +415,16 @@ fn offset(ev: &FrameEvidence) -> DVec2 {
     DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64)
 }
 
-/// Measures one leg's angles from its converged contours (midline lines of the thigh and the shank) and the
-/// foot's angle by a local search.
+/// The ankle angle that keeps `pose`'s foot pointing the same way in the image under a shank at
+/// `shank_deg` (the foot's image elevation is shank plus ankle angle, `angles::foot_direction`).
+fn ankle_keeping_foot(pose: &LegPose, shank_deg: f64) -> f64 {
+    pose.ankle_deg + wrap_deg((pose.hip_deg - pose.knee_deg) - shank_deg)
+}
+
+/// Measures one leg's angles from its converged contours (midline lines of the thigh and the shank); the
+/// foot keeps the tracked pose's image orientation.
 fn measure_leg(
     input: &ContourInput<'_>,
-    cfg: &ContourConfig,
     ev: &FrameEvidence,
     model: &LegPose,
     far: bool,
@@ -466,43 +457,12 @@ fn measure_leg(
     let hip_deg = angle(thigh, model.hip_deg);
     let shank_deg = angle(shank, model.hip_deg - model.knee_deg);
     let knee_deg = wrap_deg(hip_deg - shank_deg);
-    let g = LegGeometry::new(&input.proportions, input.height_px);
-    let hip = DVec2::from_array(model.joints.hip);
-    // Foot: the sole (heel -> toe) should lie on an edge, and so, less sharply, should the ankle -> toe line
-    // (the top of the shoe runs near it).
-    let foot_score = |ankle_deg: f64| {
-        let j = leg_joints(hip, hip_deg, knee_deg, ankle_deg, &g, dir);
-        let (heel, toe, ankle) = (
-            DVec2::from_array(j.heel),
-            DVec2::from_array(j.toe),
-            DVec2::from_array(j.ankle),
-        );
-        let mut s = 0.0;
-        for k in 0..7 {
-            let u = k as f64 / 6.0;
-            s += f64::from(ev.sample(heel + (toe - heel) * u));
-            s += 0.5 * f64::from(ev.sample(ankle + (toe - ankle) * u));
-        }
-        s / (10.5 * f64::from(ev.max.max(1e-6)))
-            - cfg.foot_prior_per_deg * (ankle_deg - model.ankle_deg).abs()
-    };
-    let mut best = (f64::MIN, model.ankle_deg);
-    let steps = (2.0 * cfg.foot_search_deg) as i32;
-    for k in 0..=steps {
-        let a = model.ankle_deg - cfg.foot_search_deg + f64::from(k);
-        let s = foot_score(a);
-        if s > best.0 {
-            best = (s, a);
-        }
-    }
-    // Refine to a tenth of a degree.
-    for k in -10..=10 {
-        let a = best.1 + 0.1 * f64::from(k);
-        let s = foot_score(a);
-        if s > best.0 {
-            best = (s, a);
-        }
-    }
+    // The foot: its image orientation is the one the tracker found on the sole's edges over the whole
+    // sequence (`track`: dynamic programming, smooth between frames), kept as the contour turns the shank.
+    // A per-frame search about it on the same edges (no temporal term) measured the ankle worse than the
+    // tracker it started from (5.9 against 3.9 deg RMS over the 20 synthetic scenes), and moved the final
+    // ankle from 3.7 to 4.7 deg.
+    let ankle_deg = ankle_keeping_foot(model, shank_deg);
     let visibility = if far {
         (0..n)
             .map(|i| {
@@ -525,8 +485,36 @@ fn measure_leg(
     MeasuredLeg {
         hip_deg,
         knee_deg,
-        ankle_deg: best.1,
+        ankle_deg,
         visibility,
         support,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::angles::foot_direction;
+    use crate::capture::LegJoints;
+
+    /// The measured foot keeps the tracked foot's image direction whichever way the contour turns the shank.
+    #[test]
+    fn ankle_keeps_the_tracked_foot_direction() {
+        let pose = LegPose {
+            hip_deg: 20.0,
+            knee_deg: 45.0,
+            ankle_deg: -18.0,
+            phase: 0.7,
+            joints: LegJoints::default(),
+        };
+        for dir in [1i8, -1] {
+            let tracked = foot_direction(pose.hip_deg - pose.knee_deg, pose.ankle_deg, dir);
+            for shank in [-40.0, -25.0, -10.0, 0.0, 15.0, 170.0] {
+                let ankle = ankle_keeping_foot(&pose, shank);
+                assert!((foot_direction(shank, ankle, dir) - tracked).length() < 1e-9);
+                assert!(ankle.abs() <= 180.0);
+            }
+        }
+        assert_eq!(ankle_keeping_foot(&pose, -25.0), pose.ankle_deg);
     }
 }

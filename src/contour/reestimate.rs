@@ -63,8 +63,8 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
         .sum()
 }
 
-/// Re-fits the model's parameters to the measured angles (coordinate descent from `start`, minimising
-/// [`misfit`]).
+/// Re-fits the model's parameters to the measured angles (coordinate descent from `start`, minimising the
+/// confidence-weighted squared angle error).
 pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) -> GaitParams {
     let period = model.track.period_frames;
     // The knee's swing hump within the rigid fit's bounds.
