@@ -141,6 +141,52 @@ fn remove_quietly(path: &Path) {
     };
 }
 
+/// `text` (an error message) with this process's staging and temporary names replaced by the names they
+/// stand for: `out/.plain.123.partial/walk.bvh` becomes `out/plain/walk.bvh`, `.walk.csv.123.tmp` becomes
+/// `walk.csv`, `out/.gaitcap-staging.123/walk.bvh` becomes `out/walk.bvh`. Writes go to those names
+/// ([`StagedDir`], [`write_atomic`], [`StagedFiles`]), so the OS errors name them; the user knows only the
+/// output they asked for.
+pub fn without_staging_names(text: &str) -> String {
+    let pid = std::process::id();
+    let mut out = text
+        .replace(&format!("/.gaitcap-staging.{pid}/"), "/")
+        .replace(&format!("\\.gaitcap-staging.{pid}\\"), "\\");
+    // Longest suffix first: an overlay video's temporary file ends in `.tmp.mp4`.
+    for suffix in [
+        format!(".{pid}.partial"),
+        format!(".{pid}.old"),
+        format!(".{pid}.tmp.mp4"),
+        format!(".{pid}.tmp"),
+    ] {
+        let mut result = String::with_capacity(out.len());
+        let mut rest = out.as_str();
+        while let Some(at) = rest.find(&suffix) {
+            let before = &rest[..at];
+            // The name runs back to a path separator or to where the path starts in the message (a name
+            // with a space in it is left as it is: it cannot be told from the words before it).
+            let start = before
+                .rfind(|c: char| {
+                    matches!(c, '/' | '\\' | '`' | '\'' | '"' | '(') || c.is_whitespace()
+                })
+                .map_or(0, |i| i + 1);
+            match before[start..].strip_prefix('.').filter(|n| !n.is_empty()) {
+                Some(name) => {
+                    result.push_str(&before[..start]);
+                    result.push_str(name);
+                }
+                None => {
+                    result.push_str(before);
+                    result.push_str(&suffix);
+                }
+            }
+            rest = &rest[at + suffix.len()..];
+        }
+        result.push_str(rest);
+        out = result;
+    }
+    out
+}
+
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
@@ -306,6 +352,27 @@ impl Drop for StagedDir {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn messages_name_the_outputs_not_their_staging() {
+        let pid = std::process::id();
+        let msg = format!(
+            "cannot write out/.plain.{pid}.partial/walk.bvh: No space left on device; \
+             cannot write ./.walk.csv.{pid}.tmp; cannot write C:\\runs\\.ab.{pid}.partial\\x.usda; \
+             cannot write v/.o.mp4.{pid}.tmp.mp4; cannot write out/.gaitcap-staging.{pid}/walk.glb"
+        );
+        assert_eq!(
+            without_staging_names(&msg),
+            "cannot write out/plain/walk.bvh: No space left on device; cannot write ./walk.csv; \
+             cannot write C:\\runs\\ab\\x.usda; cannot write v/o.mp4; cannot write out/walk.glb"
+        );
+        // Another process's staging, or a name that only looks like one, is left as it is.
+        let other = format!(
+            "out/.plain.{}.partial and .{pid}.partial, `a .{pid}.tmp`",
+            pid + 1
+        );
+        assert_eq!(without_staging_names(&other), other);
+    }
 
     #[test]
     fn atomic_write_leaves_the_old_file_on_error() {

@@ -662,6 +662,15 @@ fn a_full_disk_fails_cleanly_and_keeps_the_previous_results() {
             err.contains("cannot write") && err.contains("disk is full"),
             "limit {limit}: {err}"
         );
+        // The file named is the output's, not the staging or temporary file it was written through
+        // (the test's own temporary folder aside).
+        let inside = err.replace(&dir.path().display().to_string(), "<dir>");
+        assert!(
+            inside.contains("<dir>/out/")
+                && !inside.contains(".partial")
+                && !inside.contains(".tmp"),
+            "limit {limit}: {err}"
+        );
         assert_eq!(
             snapshot(&out),
             before,
@@ -699,6 +708,13 @@ fn a_full_disk_fails_cleanly_and_keeps_the_previous_results() {
     assert_eq!(r.status.code(), Some(OUTPUT), "export: {err}");
     assert!(
         err.contains("cannot write") && err.contains("disk is full"),
+        "export: {err}"
+    );
+    let inside = err.replace(&dir.path().display().to_string(), "<dir>");
+    assert!(
+        inside.contains("<dir>/out/walk")
+            && !inside.contains(".partial")
+            && !inside.contains(".tmp"),
         "export: {err}"
     );
     assert_eq!(snapshot(&out), before, "export: previous results intact");

@@ -98,5 +98,5 @@ fn render_error(e: &anyhow::Error) -> String {
             out.push_str(&format!("\n  {c}"));
         }
     }
-    out
+    crate::output::without_staging_names(&out)
 }

@@ -210,7 +210,8 @@ fn capture_job(job: &Job, args: &Args, settings: &Settings) -> SummaryRow {
 
 /// An error chain on one line: each cause's first paragraph (hints dropped), joined by `: `.
 fn one_line(e: &anyhow::Error) -> String {
-    e.chain()
+    let line = e
+        .chain()
         .map(|c| {
             let s = c.to_string();
             s.split("\n\n")
@@ -219,7 +220,8 @@ fn one_line(e: &anyhow::Error) -> String {
                 .replace('\n', " ")
         })
         .collect::<Vec<_>>()
-        .join(": ")
+        .join(": ");
+    crate::output::without_staging_names(&line)
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
