@@ -218,6 +218,47 @@ fn resolution_and_frame_rate_need_no_flags() {
     }
 }
 
+/// A cluttered scene (the 720x576 scene of seed 22 of the accuracy tests) where the coarse spectrum put the
+/// walker's peak 1.9 velocity bins from its velocity: every candidate's grid had its best point at an end,
+/// every candidate was dropped, and the capture failed with "no moving walker". With no walker among the
+/// candidates the grids are let move towards their best end (`GlobalConfig::refine_extensions`).
+#[test]
+fn a_coarse_peak_two_bins_off_the_walker_still_finds_it() {
+    let cfg = SynthConfig {
+        seed: 22,
+        background: Background::Clutter,
+        direction: WalkDirection::Ltr,
+        ..SynthConfig::default()
+    };
+    let (r, _) = run(&cfg);
+    println!(
+        "seed 22 at 720x576: velocity error {:.3} %, period error {:.3} frames, height error {:.2} %",
+        100.0 * r.v_err,
+        r.t_err,
+        100.0 * r.h_err
+    );
+    assert!(r.dir_ok && r.v_err <= 0.01 && r.t_err <= 0.5 && r.h_err <= 0.03);
+    // Without the moving grids the candidates are all dropped: the case this test guards.
+    let out = render(&cfg).unwrap();
+    let seq = Sequence {
+        info: SequenceInfo {
+            width: cfg.width as usize,
+            height: cfg.height as usize,
+            fps: cfg.fps,
+            frames: cfg.frames,
+            source: PathBuf::from("synth-seed-22"),
+        },
+        gray: out.gray,
+        colour: None,
+    };
+    let edges = moving_edges(&seq, &PreprocessConfig::default()).unwrap();
+    let fixed = GlobalConfig {
+        refine_extensions: 0,
+        ..GlobalConfig::default()
+    };
+    assert!(estimate(&edges, &fixed).is_err());
+}
+
 #[test]
 fn bad_input_gets_a_clear_error() {
     // Too few frames for one gait cycle.

@@ -115,6 +115,12 @@ pub struct GlobalConfig {
     /// true peak of a candidate up to 2 bins off is bracketed; a best point at either end of the grid means no
     /// interior maximum, and the candidate is dropped).
     pub refine_grid: usize,
+    /// How many times a candidate's grid may move half its width towards a best point at its end before
+    /// the candidate is dropped for want of an interior maximum (default 2, so up to 4 bins from the
+    /// coarse peak): in a cluttered synthetic scene (seed 22) the walker's coarse peak lay 1.9 bins from
+    /// its velocity, the grid's best point fell on its end, and every candidate was dropped.
+    #[serde(default = "default_refine_extensions")]
+    pub refine_extensions: usize,
     /// Golden-section steps after the grid, between the best grid point's neighbours (default 10: the
     /// bracket of one bin shrinks by 0.618^10 ≈ 1/120).
     pub refine_iterations: usize,
@@ -148,6 +154,10 @@ pub struct GlobalConfig {
     pub proportions: Proportions,
 }
 
+fn default_refine_extensions() -> usize {
+    2
+}
+
 impl Default for GlobalConfig {
     fn default() -> Self {
         Self {
@@ -160,6 +170,7 @@ impl Default for GlobalConfig {
             max_candidates: 6,
             candidate_min_ratio: 0.02,
             refine_grid: 9,
+            refine_extensions: default_refine_extensions(),
             refine_iterations: 10,
             min_template_ncc: 0.25,
             walker_like_fraction: 0.75,
@@ -822,110 +833,121 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     // The candidates' refinements are independent: run them side by side. Telling candidates apart and
     // scoring their shape needs only a few golden-section steps; the chosen one gets the rest below.
     let screening = config.refine_iterations.min(SCREENING_ITERATIONS);
-    let mut searches: Vec<(f64, f64, velocity::Search<'_>)> = coarse
-        .par_iter()
-        .map(|c| {
-            let x0 = velocity::locate_1d(&proj, c.velocity);
-            let t_ref = reference_frame(x0, c.velocity, w, n);
-            let mut s = velocity::Search::start(
-                &down,
-                &down_spans,
-                factor,
-                stride,
-                t_ref,
-                (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
-                config.refine_grid,
-            );
-            s.step(screening);
-            (x0, t_ref, s)
-        })
-        .collect();
-    let mut evals: Vec<Eval> = Vec::new();
-    for (c, (x0, t_ref, search)) in coarse.iter().zip(&searches) {
-        let (x0, t_ref) = (*x0, *t_ref);
-        let r = search.result();
-        let u = r.velocity;
-        let duplicate = evals.iter().any(|e| {
-            e.cand.status == CandidateStatus::Scored
-                && (e.cand.velocity_px_per_frame - u).abs() < 0.5 * bin
-        });
-        let status = if r.at_edge {
-            CandidateStatus::NoInteriorPeak
-        } else if duplicate {
-            CandidateStatus::Duplicate
-        } else {
-            CandidateStatus::Scored
-        };
-        if status != CandidateStatus::Scored {
+    // Each candidate's grid stays where the coarse peak put it; only when that leaves no walker are the
+    // grids let move towards a best point at their end (`GlobalConfig::refine_extensions`), so a coarse peak
+    // a little off the walker's velocity does not lose the walker, and nothing else changes.
+    let screen = |extensions: usize| {
+        let searches: Vec<(f64, f64, velocity::Search<'_>)> = coarse
+            .par_iter()
+            .map(|c| {
+                let x0 = velocity::locate_1d(&proj, c.velocity);
+                let t_ref = reference_frame(x0, c.velocity, w, n);
+                let mut s = velocity::Search::start(
+                    &down,
+                    &down_spans,
+                    factor,
+                    stride,
+                    t_ref,
+                    (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
+                    config.refine_grid,
+                    extensions,
+                );
+                s.step(screening);
+                (x0, t_ref, s)
+            })
+            .collect();
+        let mut evals: Vec<Eval> = Vec::new();
+        for (c, (x0, t_ref, search)) in coarse.iter().zip(&searches) {
+            let (x0, t_ref) = (*x0, *t_ref);
+            let r = search.result();
+            let u = r.velocity;
+            let duplicate = evals.iter().any(|e| {
+                e.cand.status == CandidateStatus::Scored
+                    && (e.cand.velocity_px_per_frame - u).abs() < 0.5 * bin
+            });
+            let status = if r.at_edge {
+                CandidateStatus::NoInteriorPeak
+            } else if duplicate {
+                CandidateStatus::Duplicate
+            } else {
+                CandidateStatus::Scored
+            };
+            if status != CandidateStatus::Scored {
+                evals.push(Eval {
+                    cand: VelocityCandidate {
+                        status,
+                        velocity_px_per_frame: u,
+                        relative_strength: c.strength / best_strength,
+                        template_ncc: 0.0,
+                        height_px: 0.0,
+                        plausible_speed: false,
+                        chosen: false,
+                    },
+                    t_ref,
+                    centre_x: 0.0,
+                });
+                continue;
+            }
+            let acc = remove_row_background(&scaled(
+                accumulate(
+                    &shifted(&down, &down_spans, u, 0.0, t_ref, factor as f64, None),
+                    down[0].width(),
+                    down[0].height(),
+                ),
+                1.0 / n as f32,
+            ));
+            let hint = (x0 + c.velocity * t_ref) / factor as f64;
+            let (ncc, height, centre_x) = match measure_body(&acc, hint) {
+                Some(b) => (
+                    template_score(&acc, &b, p),
+                    b.height() * factor as f64,
+                    b.centre_x * factor as f64,
+                ),
+                None => (0.0, 0.0, hint * factor as f64),
+            };
+            let speed = if height > 0.0 {
+                u.abs() * fps / height
+            } else {
+                0.0
+            };
+            let plausible = (config.min_speed_heights_per_s..=config.max_speed_heights_per_s)
+                .contains(&speed)
+                && height >= 0.5 * config.min_height_fraction * h as f64;
             evals.push(Eval {
                 cand: VelocityCandidate {
                     status,
                     velocity_px_per_frame: u,
                     relative_strength: c.strength / best_strength,
-                    template_ncc: 0.0,
-                    height_px: 0.0,
-                    plausible_speed: false,
+                    template_ncc: ncc,
+                    height_px: height,
+                    plausible_speed: plausible,
                     chosen: false,
                 },
                 t_ref,
-                centre_x: 0.0,
+                centre_x,
             });
-            continue;
         }
-        let acc = remove_row_background(&scaled(
-            accumulate(
-                &shifted(&down, &down_spans, u, 0.0, t_ref, factor as f64, None),
-                down[0].width(),
-                down[0].height(),
-            ),
-            1.0 / n as f32,
-        ));
-        let hint = (x0 + c.velocity * t_ref) / factor as f64;
-        let (ncc, height, centre_x) = match measure_body(&acc, hint) {
-            Some(b) => (
-                template_score(&acc, &b, p),
-                b.height() * factor as f64,
-                b.centre_x * factor as f64,
-            ),
-            None => (0.0, 0.0, hint * factor as f64),
-        };
-        let speed = if height > 0.0 {
-            u.abs() * fps / height
-        } else {
-            0.0
-        };
-        let plausible = (config.min_speed_heights_per_s..=config.max_speed_heights_per_s)
-            .contains(&speed)
-            && height >= 0.5 * config.min_height_fraction * h as f64;
-        evals.push(Eval {
-            cand: VelocityCandidate {
-                status,
-                velocity_px_per_frame: u,
-                relative_strength: c.strength / best_strength,
-                template_ncc: ncc,
-                height_px: height,
-                plausible_speed: plausible,
-                chosen: false,
-            },
-            t_ref,
-            centre_x,
-        });
+        let eligible =
+            |e: &Eval| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc;
+        let best_ncc = evals
+            .iter()
+            .filter(|e| eligible(e))
+            .map(|e| e.cand.template_ncc)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let chosen = evals
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| {
+                eligible(e) && e.cand.template_ncc >= config.walker_like_fraction * best_ncc
+            })
+            .max_by(|a, b| a.1.cand.height_px.total_cmp(&b.1.cand.height_px))
+            .map(|(i, _)| i);
+        (searches, evals, chosen)
+    };
+    let (mut searches, mut evals, mut chosen) = screen(0);
+    if chosen.is_none() && config.refine_extensions > 0 {
+        (searches, evals, chosen) = screen(config.refine_extensions);
     }
-    let eligible =
-        |e: &Eval| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc;
-    let best_ncc = evals
-        .iter()
-        .filter(|e| eligible(e))
-        .map(|e| e.cand.template_ncc)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let chosen = evals
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| {
-            eligible(e) && e.cand.template_ncc >= config.walker_like_fraction * best_ncc
-        })
-        .max_by(|a, b| a.1.cand.height_px.total_cmp(&b.1.cand.height_px))
-        .map(|(i, _)| i);
     let Some(ci) = chosen else {
         let best = evals
             .iter()

@@ -256,7 +256,7 @@ pub fn refine(
     grid: usize,
     iterations: usize,
 ) -> Refined {
-    let mut s = Search::start(frames, &[], factor, stride, t_ref, range, grid);
+    let mut s = Search::start(frames, &[], factor, stride, t_ref, range, grid, 0);
     s.step(iterations);
     s.result()
 }
@@ -280,7 +280,10 @@ pub struct Search<'a> {
 
 impl<'a> Search<'a> {
     /// The grid stage of [`refine`] and the first two golden-section points. `spans` are the frames'
-    /// [`row_spans`](super::accumulate::row_spans), or empty.
+    /// [`row_spans`](super::accumulate::row_spans), or empty. Where the grid's best point is at an end of
+    /// `(lo, hi)`, the grid is moved half its width that way, up to `extensions` times, before the search
+    /// gives up on an interior maximum ([`Refined::at_edge`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn start(
         frames: &'a [Plane<f32>],
         spans: &'a [Vec<Span>],
@@ -289,6 +292,7 @@ impl<'a> Search<'a> {
         t_ref: f64,
         (lo, hi): (f64, f64),
         grid: usize,
+        extensions: usize,
     ) -> Self {
         let mut s = Self {
             frames,
@@ -303,16 +307,43 @@ impl<'a> Search<'a> {
         };
         let grid = grid.max(3);
         let step = (hi - lo) / (grid - 1) as f64;
-        let values: Vec<f64> = (0..grid)
+        let at = |i: i64| lo + step * i as f64;
+        // Grid points by index from `lo` (negative below it), the window `first..first + grid`.
+        let mut values: Vec<(i64, f64)> = (0..grid as i64)
             .into_par_iter()
-            .map(|i| s.score(lo + step * i as f64))
+            .map(|i| (i, s.score(at(i))))
             .collect();
-        let best = (0..grid)
-            .max_by(|&a, &b| values[a].total_cmp(&values[b]))
-            .unwrap_or(0);
-        s.at_edge = best == 0 || best == grid - 1;
-        let centre = lo + step * best as f64;
-        s.centre = (centre, values[best]);
+        let mut first = 0i64;
+        let last = |first: i64| first + grid as i64 - 1;
+        let best_in = |values: &[(i64, f64)], first: i64| {
+            values
+                .iter()
+                .filter(|(i, _)| (first..=last(first)).contains(i))
+                .copied()
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                .unwrap_or((first, 0.0))
+        };
+        let mut best = best_in(&values, first);
+        for _ in 0..extensions {
+            let shift = (grid as i64 - 1) / 2;
+            first += match best.0 {
+                i if i == first => -shift,
+                i if i == last(first) => shift,
+                _ => break,
+            };
+            let known: Vec<i64> = values.iter().map(|v| v.0).collect();
+            let fresh: Vec<(i64, f64)> = (first..=last(first))
+                .filter(|i| !known.contains(i))
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|i| (i, s.score(at(i))))
+                .collect();
+            values.extend(fresh);
+            best = best_in(&values, first);
+        }
+        s.at_edge = best.0 == first || best.0 == last(first);
+        let centre = at(best.0);
+        s.centre = (centre, best.1);
         let (a, b) = (centre - step, centre + step);
         let (c, d) = (b - GOLDEN * (b - a), a + GOLDEN * (b - a));
         s.bracket = (a, b);
