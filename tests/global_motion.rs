@@ -55,9 +55,9 @@ fn scene(seed: u64, distractor: bool) -> SynthConfig {
     }
 }
 
-fn run(cfg: &SynthConfig) -> (Row, GlobalMotion) {
-    let out = render(cfg).expect("synthetic walker renders");
-    let seq = Sequence {
+/// The in-memory sequence of a render of `cfg`, as the frame reader would give it.
+fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
+    Sequence {
         info: SequenceInfo {
             width: cfg.width as usize,
             height: cfg.height as usize,
@@ -65,9 +65,14 @@ fn run(cfg: &SynthConfig) -> (Row, GlobalMotion) {
             frames: cfg.frames,
             source: PathBuf::from(format!("synth-seed-{}", cfg.seed)),
         },
-        gray: out.gray,
+        gray,
         colour: None,
-    };
+    }
+}
+
+fn run(cfg: &SynthConfig) -> (Row, GlobalMotion) {
+    let out = render(cfg).expect("synthetic walker renders");
+    let seq = sequence(cfg, out.gray);
     let edges = moving_edges(&seq, &PreprocessConfig::default()).expect("pre-processing");
     let g = match estimate(&edges, &GlobalConfig::default()) {
         Ok(g) => g,
@@ -240,18 +245,7 @@ fn a_coarse_peak_two_bins_off_the_walker_still_finds_it() {
     assert!(r.dir_ok && r.v_err <= 0.01 && r.t_err <= 0.5 && r.h_err <= 0.03);
     // Without the moving grids the candidates are all dropped: the case this test guards.
     let out = render(&cfg).unwrap();
-    let seq = Sequence {
-        info: SequenceInfo {
-            width: cfg.width as usize,
-            height: cfg.height as usize,
-            fps: cfg.fps,
-            frames: cfg.frames,
-            source: PathBuf::from("synth-seed-22"),
-        },
-        gray: out.gray,
-        colour: None,
-    };
-    let edges = moving_edges(&seq, &PreprocessConfig::default()).unwrap();
+    let edges = moving_edges(&sequence(&cfg, out.gray), &PreprocessConfig::default()).unwrap();
     let fixed = GlobalConfig {
         refine_extensions: 0,
         ..GlobalConfig::default()
