@@ -223,34 +223,67 @@ fn resolution_and_frame_rate_need_no_flags() {
     }
 }
 
-/// A cluttered scene (the 720x576 scene of seed 22 of the accuracy tests) where the coarse spectrum put the
-/// walker's peak 1.9 velocity bins from its velocity: every candidate's grid had its best point at an end,
-/// every candidate was dropped, and the capture failed with "no moving walker". With no walker among the
-/// candidates the grids are let move towards their best end (`GlobalConfig::refine_extensions`).
+/// Global motion of `cfg` with `config`, scored like [`run`]'s rows (velocity against the walker's, not a
+/// distractor's), or the error.
+fn with_config(cfg: &SynthConfig, config: &GlobalConfig) -> Result<(f64, f64), String> {
+    let out = render(cfg).unwrap();
+    let edges = moving_edges(&sequence(cfg, out.gray), &PreprocessConfig::default()).unwrap();
+    let g = estimate(&edges, config).map_err(|e| e.to_string())?;
+    let t = &out.truth.subject;
+    Ok((
+        (g.velocity_px_per_frame - t.velocity_px_per_frame).abs() / t.velocity_px_per_frame.abs(),
+        (g.height_px - t.height_px).abs() / t.height_px,
+    ))
+}
+
+/// Two cluttered 720x576 scenes of the accuracy tests' seeds 21-40 that the coarse velocity spectrum
+/// failed on:
+/// - seed 22: the walker's peak lay 1.9 bins from its velocity, every candidate's refining grid had its
+///   best point at an end and was dropped, and the capture failed with "no moving walker"; with no walker
+///   left, the grids may move towards their best end (`GlobalConfig::refine_extensions`);
+/// - seed 30: the walker, 2.5 bins slower than a brighter second walker going the same way, was within
+///   the 2-bin peak radius of the other's peak and never a candidate, so the capture followed the other
+///   walker; every local maximum is a candidate now (`GlobalConfig::peak_radius_bins` = 1).
 #[test]
-fn a_coarse_peak_two_bins_off_the_walker_still_finds_it() {
-    let cfg = SynthConfig {
+fn walkers_near_a_stronger_peak_are_still_found() {
+    let seed22 = SynthConfig {
         seed: 22,
         background: Background::Clutter,
         direction: WalkDirection::Ltr,
         ..SynthConfig::default()
     };
-    let (r, _) = run(&cfg);
-    println!(
-        "seed 22 at 720x576: velocity error {:.3} %, period error {:.3} frames, height error {:.2} %",
-        100.0 * r.v_err,
-        r.t_err,
-        100.0 * r.h_err
-    );
-    assert!(r.dir_ok && r.v_err <= 0.01 && r.t_err <= 0.5 && r.h_err <= 0.03);
-    // Without the moving grids the candidates are all dropped: the case this test guards.
-    let out = render(&cfg).unwrap();
-    let edges = moving_edges(&sequence(&cfg, out.gray), &PreprocessConfig::default()).unwrap();
-    let fixed = GlobalConfig {
-        refine_extensions: 0,
+    let seed30 = SynthConfig {
+        seed: 30,
+        background: Background::Clutter,
+        direction: WalkDirection::Rtl,
+        distractor: true,
+        ..SynthConfig::default()
+    };
+    let default = GlobalConfig::default();
+    let wide_peaks = GlobalConfig {
+        peak_radius_bins: 2,
         ..GlobalConfig::default()
     };
-    assert!(estimate(&edges, &fixed).is_err());
+    for (name, cfg) in [("seed 22", &seed22), ("seed 30", &seed30)] {
+        let (v, h) = with_config(cfg, &default).unwrap();
+        println!(
+            "{name} at 720x576: velocity error {:.3} %, height error {:.2} %",
+            100.0 * v,
+            100.0 * h
+        );
+        assert!(v <= 0.01 && h <= 0.03, "{name}");
+    }
+    // Seed 22 with the 2-bin peaks of before: found only through the moving grids.
+    let (v, h) = with_config(&seed22, &wide_peaks).unwrap();
+    assert!(v <= 0.01 && h <= 0.03, "seed 22, 2-bin peaks: {v} {h}");
+    let fixed = GlobalConfig {
+        refine_extensions: 0,
+        ..wide_peaks.clone()
+    };
+    assert!(with_config(&seed22, &fixed).is_err());
+    // Seed 30 with the 2-bin peaks: the other walker (26 % off the subject's velocity).
+    let (v, _) = with_config(&seed30, &wide_peaks).unwrap();
+    assert!(v > 0.2, "seed 30, 2-bin peaks: {v}");
 }
 
 #[test]

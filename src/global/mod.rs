@@ -111,6 +111,12 @@ pub struct GlobalConfig {
     /// Candidates weaker than this fraction of the strongest spectrum peak are ignored (default 0.02: a
     /// distractor with 50 times the walker's edge energy still leaves the walker a candidate).
     pub candidate_min_ratio: f64,
+    /// A coarse spectrum peak is a candidate when no bin within this many of it is higher (default 1: every
+    /// local maximum). With 2, a walker moving 2.5 bins (2 px/frame) slower than a brighter second walker in
+    /// the same direction was never a candidate (synthetic seed 30 at 720x576), and the capture followed
+    /// the other walker; weaker spurious maxima are kept out by `candidate_min_ratio` and `max_candidates`.
+    #[serde(default = "default_peak_radius_bins")]
+    pub peak_radius_bins: usize,
     /// Grid points refining each candidate over ±2 coarse velocity bins (default 9, half a bin apart: the
     /// true peak of a candidate up to 2 bins off is bracketed; a best point at either end of the grid means no
     /// interior maximum, and the candidate is dropped).
@@ -158,6 +164,10 @@ fn default_refine_extensions() -> usize {
     2
 }
 
+fn default_peak_radius_bins() -> usize {
+    1
+}
+
 impl Default for GlobalConfig {
     fn default() -> Self {
         Self {
@@ -169,6 +179,7 @@ impl Default for GlobalConfig {
             lag_s: 0.2,
             max_candidates: 6,
             candidate_min_ratio: 0.02,
+            peak_radius_bins: default_peak_radius_bins(),
             refine_grid: 9,
             refine_extensions: default_refine_extensions(),
             refine_iterations: 10,
@@ -814,7 +825,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         (v_min, v_max),
         config.candidate_min_ratio,
         config.max_candidates,
-        2,
+        config.peak_radius_bins,
     );
     let best_strength = coarse.first().map_or(1.0, |c| c.strength);
 
