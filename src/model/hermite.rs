@@ -8,9 +8,33 @@
 use serde::{Deserialize, Serialize};
 
 /// A periodic curve over phase in [0, 1), sampled at any real phase (wrapped).
+///
+/// Its mean and lowest knot are worked out once, at construction: the gait model reads them for every
+/// joint angle it poses. Serialised as its knots alone.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "Knots", into = "Knots")]
 pub struct PeriodicSpline {
     values: Vec<f64>,
+    mean: f64,
+    min: f64,
+}
+
+/// The serialised form of a [`PeriodicSpline`].
+#[derive(Clone, Serialize, Deserialize)]
+struct Knots {
+    values: Vec<f64>,
+}
+
+impl From<Knots> for PeriodicSpline {
+    fn from(k: Knots) -> Self {
+        Self::from_knots(k.values)
+    }
+}
+
+impl From<PeriodicSpline> for Knots {
+    fn from(s: PeriodicSpline) -> Self {
+        Self { values: s.values }
+    }
 }
 
 impl PeriodicSpline {
@@ -23,7 +47,13 @@ impl PeriodicSpline {
             values.len() >= 3,
             "a periodic spline needs at least 3 knots"
         );
-        Self { values }
+        Self::from_knots(values)
+    }
+
+    fn from_knots(values: Vec<f64>) -> Self {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        Self { values, mean, min }
     }
 
     /// Knot values.
@@ -87,18 +117,29 @@ impl PeriodicSpline {
 
     /// The lowest knot (the spline may dip a little below it between knots).
     pub fn min(&self) -> f64 {
-        self.values.iter().copied().fold(f64::INFINITY, f64::min)
+        self.min
     }
 
     /// Mean over one cycle (exact for the spline: the mean of the knots).
     pub fn mean(&self) -> f64 {
-        self.values.iter().sum::<f64>() / self.values.len() as f64
+        self.mean
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Serialised as its knots alone; read back with its mean and minimum worked out again.
+    #[test]
+    fn serialises_as_its_knots() {
+        let s = PeriodicSpline::new(vec![1.0, 4.0, -2.0, 5.0]);
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(json, r#"{"values":[1.0,4.0,-2.0,5.0]}"#);
+        let back: PeriodicSpline = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, s);
+        assert_eq!((back.mean(), back.min()), (2.0, -2.0));
+    }
 
     #[test]
     fn passes_through_knots_and_wraps() {
