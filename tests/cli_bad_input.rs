@@ -636,6 +636,16 @@ fn run_with_file_size_limit(bytes: u64, args: &[&OsStr]) -> Output {
         .unwrap()
 }
 
+/// Whether a write error `err` names a file under `dir/expected` (a path prefix inside the test's folder
+/// `dir`), and not the staging folder or temporary file it was written through (the test's own temporary
+/// folder aside, whose name may hold `.tmp`).
+fn names_output_file(err: &str, dir: &Path, expected: &str) -> bool {
+    let inside = err.replace(&dir.display().to_string(), "<dir>");
+    inside.contains(&format!("<dir>/{expected}"))
+        && !inside.contains(".partial")
+        && !inside.contains(".tmp")
+}
+
 #[test]
 fn a_full_disk_fails_cleanly_and_keeps_the_previous_results() {
     let dir = tempfile::tempdir().unwrap();
@@ -662,13 +672,8 @@ fn a_full_disk_fails_cleanly_and_keeps_the_previous_results() {
             err.contains("cannot write") && err.contains("disk is full"),
             "limit {limit}: {err}"
         );
-        // The file named is the output's, not the staging or temporary file it was written through
-        // (the test's own temporary folder aside).
-        let inside = err.replace(&dir.path().display().to_string(), "<dir>");
         assert!(
-            inside.contains("<dir>/out/")
-                && !inside.contains(".partial")
-                && !inside.contains(".tmp"),
+            names_output_file(&err, dir.path(), "out/"),
             "limit {limit}: {err}"
         );
         assert_eq!(
@@ -710,11 +715,8 @@ fn a_full_disk_fails_cleanly_and_keeps_the_previous_results() {
         err.contains("cannot write") && err.contains("disk is full"),
         "export: {err}"
     );
-    let inside = err.replace(&dir.path().display().to_string(), "<dir>");
     assert!(
-        inside.contains("<dir>/out/walk")
-            && !inside.contains(".partial")
-            && !inside.contains(".tmp"),
+        names_output_file(&err, dir.path(), "out/walk"),
         "export: {err}"
     );
     assert_eq!(snapshot(&out), before, "export: previous results intact");
