@@ -35,16 +35,16 @@ the maximum error per format and exits 1 when a check fails, naming file, frame 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from gaitcap_reference import GOLDEN, REFERENCE, Y_UP_TO_Z_UP, compare_positions, load_reference, report
+from gaitcap_reference import GOLDEN, REFERENCE, ROOT, Y_UP_TO_Z_UP, compare_positions, load_reference, report
+
+sys.path.insert(0, str(ROOT / "blender"))
+from gaitcap_blender.gltf_to_fbx import quiet  # noqa: E402  (re-exported: the other Blender checks import it here)
 
 TOLERANCE_M = 1e-3
 TOLERANCE_PX = 0.01
@@ -53,22 +53,6 @@ BLENDER_USD_ORTHO_FACTOR = 10.0
 #: Largest distance of a key from the frame it should be on, in frames.
 KEY_TOLERANCE = 1e-3
 FORMATS = ("bvh", "glb", "gltf", "usd")
-
-
-@contextlib.contextmanager
-def quiet():
-    """Silences Blender's and the add-ons' chatter on stdout (C-level output included) inside the block."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    with open(os.devnull, "wb") as null:
-        os.dup2(null.fileno(), 1)
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def fresh_scene(bpy, *, fps: float | None = None):

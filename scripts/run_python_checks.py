@@ -14,6 +14,10 @@ written by ``tests/reference_joints.rs``:
 - three.js GLTFLoader + AnimationMixer in headless Chromium (``scripts/threejs_check.mjs``),
 - the golden capture retargeted onto ``samples/rigs/`` by the ``gaitcap`` binary and imported into Blender
   (``scripts/blender_retarget_check.py``, through ``cargo run``, or ``$GAITCAP_BIN``),
+- Blender's FBX exporter through ``blender/gaitcap_blender/gltf_to_fbx.py``, checked by ``scripts/fbx_check.py``
+  (Blender re-import and assimp, within 1 mm of the glTF at every frame) on the golden exports, on the same
+  capture re-exported at 29.97 fps from frame 3, and on it retargeted onto the UE5 sample rig; and the
+  converter's errors on bad inputs (``scripts/fbx_converter_errors.py``),
 - and each of them run on deliberately broken copies, where it must fail (``scripts/self_test_checks.py``).
 
 The capture checks run ``gaitcap capture`` on ``samples/synth-plain`` once, into a temporary folder (the binary
@@ -22,7 +26,8 @@ is ``$GAITCAP_BIN``, else the newer of ``target/{debug,release}/gaitcap``, else 
 - ``report.html`` in headless Chromium with the network blocked (``scripts/check_report.mjs``): no external
   request, every image decodes, every SVG plot renders; its full-page screenshot must not be blank (Pillow),
 - ``scripts/blender_check.py`` on the BVH, GLB and USD exports: Blender's reprojection of every joint on every
-  frame within 1 px of the capture, with a stick-figure render over every 10th source frame.
+  frame within 1 px of the capture, with a stick-figure render over every 10th source frame,
+- ``scripts/fbx_check.py`` on the FBX converted from its GLB.
 
 Usage: ``run_python_checks.py [--only TEXT] [--list]``; ``--only`` runs the checks whose name contains TEXT.
 The Node checks need ``node`` on PATH (or ``GAITCAP_NODE``) and ``scripts/node_modules`` (``npm ci --prefix
@@ -80,6 +85,21 @@ CHECKS = [
      [PY, "scripts/blender_check.py", "--capture", f"{OUT}/capture.json", "--export", f"{OUT}/walk.{ext}",
       "--frames", SAMPLE, "-o", f"{OUT}/blender_check_{ext}", "--every", "10"])
     for ext in ("bvh", "glb", "usda")
+] + [
+    ("FBX (Blender's exporter) of walk.glb captured from samples/synth-plain: Blender re-import and assimp within 1 mm",
+     [PY, "scripts/fbx_check.py", "--gltf", f"{OUT}/walk.glb", "--input-forward", "+x"]),
+    ("FBX of the golden walk.glb (normative): Blender re-import and assimp within 1 mm, glTF on the reference joints",
+     [PY, "scripts/fbx_check.py", "--gltf", f"{GOLDEN}/walk.glb", "--input-forward", "+x",
+      "--reference", "tests/golden/reference/joints.json"]),
+    ("FBX of the golden walk.glb (rtl, frames left out): Blender re-import and assimp within 1 mm",
+     [PY, "scripts/fbx_check.py", "--gltf", f"{RTL}/walk.glb", "--input-forward", "+x",
+      "--reference", f"{RTL}/joints.json"]),
+    ("FBX at 29.97 fps starting at frame 3 (golden capture re-exported): exact NTSC rate, every frame within 1 mm",
+     "fbx_ntsc"),
+    ("FBX of the golden capture retargeted onto samples/rigs/ue5_mannequin.glb: rig axes and mesh kept, within 1 mm",
+     "fbx_retarget"),
+    ("FBX converter: bad inputs and outputs give clear errors and gaitcap's exit codes, nothing written",
+     [PY, "scripts/fbx_converter_errors.py"]),
 ]
 
 _capture_out = None
@@ -134,7 +154,46 @@ def check_report():
     return ok
 
 
-CALLABLE = {"check_report": check_report}
+def run_gaitcap(args: list, label: str) -> bool:
+    """Runs ``gaitcap ARGS``; prints the command and returns whether it succeeded."""
+    cmd = gaitcap_command() + args
+    print(" ".join(cmd), flush=True)
+    ok = subprocess.run(cmd, cwd=ROOT).returncode == 0
+    if not ok:
+        print(f"cannot {label}", flush=True)
+    return ok
+
+
+def fbx_ntsc():
+    """Re-exports the golden capture at 30000/1001 fps without its first 3 frames, then checks its FBX."""
+    import json
+
+    tmp = Path(tempfile.mkdtemp(prefix="gaitcap_fbx_ntsc_"))
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    capture = json.loads((ROOT / GOLDEN / "capture.json").read_text())
+    capture["source"]["fps"] = 30000 / 1001
+    capture["per_frame"] = capture["per_frame"][3:]
+    (tmp / "capture.json").write_text(json.dumps(capture))
+    if not run_gaitcap(["export", str(tmp / "capture.json"), "-o", str(tmp / "out"), "--format", "glb"],
+                       "export the 29.97 fps capture"):
+        return False
+    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(tmp / "out" / "walk.glb"), "--input-forward", "+x"]
+    return subprocess.run(cmd, cwd=ROOT).returncode == 0
+
+
+def fbx_retarget():
+    """Retargets the golden capture onto the UE5 sample rig (GLB with a skinned mesh), then checks its FBX."""
+    tmp = Path(tempfile.mkdtemp(prefix="gaitcap_fbx_retarget_"))
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    out = tmp / "walk_ue5.glb"
+    if not run_gaitcap(["retarget", f"{GOLDEN}/capture.json", "--rig", "samples/rigs/ue5_mannequin.glb", "-o",
+                        str(out)], "retarget onto the UE5 sample rig"):
+        return False
+    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(out), "--input-forward", "+z"]
+    return subprocess.run(cmd, cwd=ROOT).returncode == 0
+
+
+CALLABLE = {"check_report": check_report, "fbx_ntsc": fbx_ntsc, "fbx_retarget": fbx_retarget}
 
 
 def main(argv=None):

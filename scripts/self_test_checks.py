@@ -25,6 +25,7 @@ from gaitcap_reference import GOLDEN, ROOT
 
 PY = sys.executable
 SCRIPTS = ROOT / "scripts"
+FBX_CONVERTER = ROOT / "blender" / "gaitcap_blender" / "gltf_to_fbx.py"
 #: How far the broken copies move a joint, metres (beyond both the 0.1 mm and 1 mm tolerances).
 SHIFT_M = 0.003
 #: How far the broken copies move the source camera, metres (about 5 px at the fixture's 5.8 mm per pixel).
@@ -142,6 +143,27 @@ def usd_drop(path: Path, *, pattern: str) -> None:
     path.write_text("".join(out))
 
 
+def convert_fbx(folder: Path, source: str, *options: str, metres: bool = False) -> None:
+    """Converts ``folder/source`` into ``folder/walk.fbx`` with the FBX converter (options passed on); with
+    ``metres``, as a converter that left the data in metres and wrote the unit into the file instead."""
+    args = [str(folder / source), str(folder / "walk.fbx"), "--force", *options]
+    if metres:
+        code = ("import sys; sys.path.insert(0, sys.argv[1]); from gaitcap_blender import gltf_to_fbx as g; "
+                "g.CM_PER_M = 1.0; g.SCENE_UNIT_M = 1.0; sys.exit(g.main(['x', *sys.argv[2:]]))")
+        cmd = [PY, "-c", code, str(ROOT / "blender"), *args]
+    else:
+        cmd = [PY, str(FBX_CONVERTER), *args]
+    subprocess.run(cmd, check=True, capture_output=True)
+
+
+def copy_with(edit, source: str, target: str):
+    """A break that writes ``target`` as a copy of ``source`` with ``edit`` applied (the original stays)."""
+    def breaks(folder: Path) -> None:
+        shutil.copy(folder / source, folder / target)
+        gltf_json_edit(folder / target, edit)
+    return breaks
+
+
 # --- cases ---------------------------------------------------------------------------------------------------
 
 @dataclass
@@ -173,6 +195,8 @@ def cases() -> list:
     usd = [PY, str(SCRIPTS / "validate_usd.py")]
     three = node + [str(SCRIPTS / "threejs_check.mjs")]
     gltfv = node + [str(SCRIPTS / "validate_gltf.js")]
+    fbx = lambda d: [PY, str(SCRIPTS / "fbx_check.py"), "--gltf", str(d / "walk.glb"), "--fbx", str(d / "walk.fbx"),
+                     "--input-forward", "+x"]
     mm = f"{SHIFT_M * 1e3:.3f} mm"
     return [
         Case("gltf-validator: animation input without min/max (.gltf)",
@@ -242,6 +266,33 @@ def cases() -> list:
              [rf"walk\.glb: frame 0 \(t=0\.0000 s\) joint shin_l: .*error {mm}",
               r"FAIL \(\d+ problems\); 12 frames, 21 bones, max error 3\.000\d mm at frame \d+ joint (shin|foot|toe)_l",
               r"threejs_check: FAIL"]),
+        Case("fbx: the FBX of a glTF whose shin_l is 3 mm longer",
+             lambda d: (copy_with(shift_node("shin_l", SHIFT_M), "walk.glb", "broken.glb")(d),
+                        convert_fbx(d, "broken.glb")),
+             fbx,
+             [rf"walk\.fbx \(Blender FBX import\): bone heads .*: frame 0 joint shin_l: .*error {mm}",
+              r"walk\.fbx \(Blender FBX import\): mesh stick_figure frame 0: a vertex 3\.000 mm",
+              r"walk\.fbx \(assimp\): joints by forward kinematics .*: frame 0 joint shin_l: .*error (2\.999|3\.000) mm",
+              r"walk\.fbx \(assimp\): joint shin_l frame 0: local rotation 0\.0+ deg and translation "
+              r"(2\.999|3\.000)\d mm", r"fbx_check: FAIL"]),
+        Case("fbx: the FBX turned to face -X (converter told the walker faces -z)",
+             lambda d: convert_fbx(d, "walk.glb", "--forward=-z"),
+             fbx,
+             [r"walk\.fbx \(Blender FBX import\): bone heads vs the glTF's, turned to face -Y: FAIL",
+              r"walk\.fbx \(assimp\): the feet \(ankle to toe\) point along \(-\d+\.\d, 0\.0\) in x, z, not \+Z"]),
+        Case("fbx: the FBX written at 24 fps from a 25 fps glTF",
+             lambda d: convert_fbx(d, "walk.glb", "--fps", "24"),
+             fbx,
+             [r"walk\.fbx \(Blender FBX import\): scene rate 24 / 1\.0+, expected 25 / 1\.0+",
+              r"walk\.fbx \(Blender FBX import\): 58 keyed frames, expected one on every frame 0\.\.59",
+              r"walk\.fbx \(assimp\): 24\.0+ ticks per second, the capture has 25\.0+ fps",
+              r"walk\.fbx \(assimp\): duration 57 ticks, expected 59"]),
+        Case("fbx: the FBX in metres with UnitScaleFactor 100 (what Unreal and assimp read 100x too small)",
+             lambda d: convert_fbx(d, "walk.glb", metres=True),
+             fbx,
+             [r"walk\.fbx \(Blender FBX import\): bone heads vs the glTF's, turned to face -Y: ok",
+              r"walk\.fbx \(assimp\): the joints span only 1\.\d+ units along \+Y",
+              r"walk\.fbx \(assimp\): joints by forward kinematics .*: FAIL"]),
     ]
 
 
