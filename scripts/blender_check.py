@@ -10,9 +10,9 @@ In a fresh empty Blender 5.0 scene (bpy module, headless):
   for glTF and USD, ``1 + index - first_frame`` for BVH;
 - the camera is the imported source camera for glTF and USD (Blender 5.0.1's USD importer makes an orthographic
   camera 10x too wide; that known factor is divided out, see ``blender_import_check.py``); BVH carries no camera,
-  so it is built from ``camera.json`` (orthographic ``ortho_scale = max(W, H) * metres_per_pixel``, or a pinhole
-  with ``lens = f_px * 36 / W``; the Y-up pose turned into Blender's Z-up by the importers' +90 degree rotation
-  about X, FORMATS.md 5.1);
+  so it is built from ``camera.json`` by the Blender add-on's ``build_camera`` (orthographic ``ortho_scale =
+  max(W, H) * metres_per_pixel``, or a pinhole with ``lens = f_px * 36 / W``; the Y-up pose turned into
+  Blender's Z-up by the importers' +90 degree rotation about X, FORMATS.md 5.1);
 - the stick figure is the export's own skinned mesh for glTF and USD; for BVH one is built (a cylinder per bone
   and a sphere per joint, one vertex group per bone at weight 1, with an Armature modifier, FORMATS.md 5.2);
 - every ``--every``-th captured frame is rendered (Workbench by default, flat colour, transparent film,
@@ -49,6 +49,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from blender_import_check import BLENDER_USD_ORTHO_FACTOR, CheckError, fresh_scene, quiet  # noqa: E402
+# (blender_import_check puts blender/ on sys.path: the BVH's camera is built by the add-on's own code.)
 
 #: Capture joint -> (bone, "head" or "tip"), per leg suffix.
 LEG_JOINTS = (("hip", "thigh", "head"), ("knee", "shin", "head"), ("ankle", "foot", "head"), ("toe", "toe", "tip"))
@@ -160,37 +161,12 @@ def the_armature(bpy, label: str):
     return arms[0]
 
 
-def camera_from_json(bpy, camera: dict):
-    """A Blender camera object from ``camera.json`` (Y-up world -> Blender Z-up)."""
-    from mathutils import Matrix, Quaternion, Vector
-
-    width, height = camera["image_width"], camera["image_height"]
-    data = bpy.data.cameras.new("camera_json")
-    proj = camera["projection"]
-    if proj["type"] == "orthographic":
-        data.type = "ORTHO"
-        data.sensor_fit = "AUTO"
-        data.ortho_scale = max(width, height) * proj["metres_per_pixel"]
-    else:
-        data.type = "PERSP"
-        data.sensor_fit = "HORIZONTAL"
-        data.sensor_width = 36.0
-        data.lens = proj["focal_px"] * data.sensor_width / width
-    data.shift_x = data.shift_y = 0.0  # principal point at the image centre (exporters/src/camera.rs)
-    data.clip_start, data.clip_end = camera["znear"], camera["zfar"]
-    obj = bpy.data.objects.new("camera_json", data)
-    bpy.context.scene.collection.objects.link(obj)
-    pose = camera["world_from_camera"]
-    x, y, z, w = pose["rotation"]
-    m_yup = Matrix.Translation(Vector(pose["position"])) @ Quaternion((w, x, y, z)).to_matrix().to_4x4()
-    obj.matrix_world = Matrix.Rotation(math.radians(90.0), 4, "X") @ m_yup
-    return obj
-
-
 def scene_camera(bpy, kind: str, camera: dict, label: str):
     """The camera to check through: the imported one (glTF, USD) or one built from camera.json (BVH)."""
     if kind == "bvh":
-        cam = camera_from_json(bpy, camera)
+        from gaitcap_blender.capture_scene import build_camera
+
+        cam = build_camera(camera, "camera_json")
     else:
         cams = [o for o in bpy.data.objects if o.type == "CAMERA"]
         if len(cams) != 1:

@@ -19,10 +19,11 @@ rigs), so the turn the FBX must have is known here and not taken from the conver
   after the file, ticks per second equal to the frame rate, duration = last - first captured frame (assimp
   starts the take at 0), a key on every frame for every bone, nodes named exactly like the glTF's joints under
   one ``Armature`` node, the skinned meshes with their bones, every joint below the root joint with the glTF
-  node's own local rotation (0.05 degrees) and translation (x 100, 1 mm) at every keyed frame, so a rig keeps its
-  joint axes in the engine, and, by forward kinematics over assimp's nodes and keys, every joint within 1 mm of the glTF's at every frame in the file's own axes: Y up, centimetres,
-  facing +Z. That the character is upright, in centimetres and facing +Z is checked as such too: in the first
-  frame the highest joint is at least 1 m above the lowest, the lowest joints are within 15 cm of the floor,
+  node's own local rotation (0.05 degrees) and translation (x 100, 1 mm) at every keyed frame, so a rig keeps
+  its joint axes in the engine, and, by forward kinematics over assimp's nodes and keys, every joint within
+  1 mm of the glTF's at every frame in the file's own axes: Y up, centimetres, facing +Z. That the character
+  is upright, in centimetres and facing +Z is checked as such too: in the first frame the highest joint is at
+  least 1 m above the lowest, the lowest joints are within 15 cm of the floor,
   and the low bones (ankle to toe) point along +Z.
 
 With ``--reference joints.json`` (the golden exports' reference joints, ``tests/reference_joints.rs``) the glTF

@@ -14,6 +14,8 @@ written by ``tests/reference_joints.rs``:
 - three.js GLTFLoader + AnimationMixer in headless Chromium (``scripts/threejs_check.mjs``),
 - the golden capture retargeted onto ``samples/rigs/`` by the ``gaitcap`` binary and imported into Blender
   (``scripts/blender_retarget_check.py``, through ``cargo run``, or ``$GAITCAP_BIN``),
+- the Blender add-on ``blender/gaitcap_blender`` registered headless and run on captures made for it
+  (``scripts/blender_addon_check.py``),
 - Blender's FBX exporter through ``blender/gaitcap_blender/gltf_to_fbx.py``, checked by ``scripts/fbx_check.py``
   (Blender re-import and assimp, within 1 mm of the glTF at every frame) on the golden exports, on the same
   capture re-exported at 29.97 fps from frame 3, and on it retargeted onto the UE5 sample rig; and the
@@ -100,6 +102,9 @@ CHECKS = [
      "fbx_retarget"),
     ("FBX converter: bad inputs and outputs give clear errors and gaitcap's exit codes, nothing written",
      [PY, "scripts/fbx_converter_errors.py"]),
+    ("Blender add-on: import_capture (rate, range, camera, background, joints within 1 px, contours, confidence), "
+     "retarget_capture within 1 mm, the extension builds",
+     [PY, "scripts/blender_addon_check.py", "--capture", OUT]),
 ]
 
 _capture_out = None

@@ -120,6 +120,13 @@ def usd_move_camera(path: Path, *, dx_m: float) -> None:
     path.write_text(text[:m.start(2)] + f"{float(m.group(2)) + dx_m:.9g}" + text[m.end(2):])
 
 
+def moved_camera(path: Path, dx_m: float) -> dict:
+    """``camera.json`` with the camera moved along X."""
+    camera = json.loads(path.read_text())
+    camera["world_from_camera"]["position"][0] += dx_m
+    return camera
+
+
 def shift_camera(dx_m: float):
     """An edit that moves the glTF node holding the camera along X."""
     def edit(doc):
@@ -266,6 +273,11 @@ def cases() -> list:
              [rf"walk\.glb: frame 0 \(t=0\.0000 s\) joint shin_l: .*error {mm}",
               r"FAIL \(\d+ problems\); 12 frames, 21 bones, max error 3\.000\d mm at frame \d+ joint (shin|foot|toe)_l",
               r"threejs_check: FAIL"]),
+        Case("blender add-on: camera.json moved 3 cm along X (about 5 px)",
+             lambda d: (d / "camera.json").write_text(json.dumps(moved_camera(d / "camera.json", CAMERA_SHIFT_M))),
+             lambda d: [PY, str(SCRIPTS / "blender_addon_check.py"), "--folder", str(d)],
+             [r"broken: joint \w+ \w* ?at frame \d+ is 5\.14\d px from the capture through the scene camera",
+              r"blender_addon_check: FAIL"]),
         Case("fbx: the FBX of a glTF whose shin_l is 3 mm longer",
              lambda d: (copy_with(shift_node("shin_l", SHIFT_M), "walk.glb", "broken.glb")(d),
                         convert_fbx(d, "broken.glb")),

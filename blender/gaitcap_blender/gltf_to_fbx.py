@@ -14,10 +14,10 @@ camera stays in the glTF and USD exports: engines want the character, not the sh
 Orientation and size, for engines (``FBX_EXPORT`` below has the reason for every exporter setting):
 
 - The file is Y up, right-handed, in centimetres (``UnitScaleFactor`` 1) with every node at scale 1, and the
-  walker faces +Z: the axes and unit of Maya, Mixamo and Unity's and Unreal's FBX importers. Unity reads it
-  at 1 unit = 1 m (its file scale 0.01), Unreal at 1 unit = 1 cm, both with their default import settings.
-  Centimetres are baked into the data instead of written as a unit scale because Unreal (and assimp) read an
-  FBX's numbers as centimetres whatever its ``UnitScaleFactor`` says.
+  walker faces +Z, as Maya and Mixamo write FBX. Unity turns the centimetres into its metres (file scale
+  0.01) and Unreal uses them as they are, both with their default import settings. Centimetres are baked into
+  the data instead of written as a unit scale because Unreal (and assimp) read an FBX's numbers as
+  centimetres whatever its ``UnitScaleFactor`` says.
 - gaitcap's own exports face the walking direction +X (the capture's scene, lined up with its camera); a
   retargeted rig faces where the rig faces (+Z for the sample rigs). The converter finds the walker's facing
   from the feet of the rest pose (ankle to toe points forward), snaps it to the nearest horizontal axis and
