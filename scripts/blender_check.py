@@ -12,9 +12,9 @@ In a fresh empty Blender 5.0 scene (bpy module, headless):
   camera 10x too wide; that known factor is divided out, see ``blender_import_check.py``); BVH carries no camera,
   so it is built from ``camera.json`` by the Blender add-on's ``build_camera`` (orthographic ``ortho_scale =
   max(W, H) * metres_per_pixel``, or a pinhole with ``lens = f_px * 36 / W``; the Y-up pose turned into
-  Blender's Z-up by the importers' +90 degree rotation about X, FORMATS.md 5.1);
+  Blender's Z-up by the importers' +90 degree rotation about X);
 - the stick figure is the export's own skinned mesh for glTF and USD; for BVH one is built (a cylinder per bone
-  and a sphere per joint, one vertex group per bone at weight 1, with an Armature modifier, FORMATS.md 5.2);
+  and a sphere per joint, one vertex group per bone at weight 1, with an Armature modifier);
 - every ``--every``-th captured frame is rendered (Workbench by default, flat colour, transparent film,
   Standard view transform) and alpha-composited over the source frame with crosses at the capture's joints,
   into ``CHECK/frames/NNNNNN.png`` and ``CHECK/overlay.mp4`` (ffmpeg);

@@ -5,7 +5,8 @@
 The capture is imported by the add-on (headless, bpy 5.0.1), the scene is rendered with Workbench (flat
 material colours, transparent film, Standard view transform) through the scene camera, and the render is
 alpha-composited over the source frame with Pillow, because a camera's background image never shows in a
-render (FORMATS.md 5.3). Not part of CI: run it when the add-on's look changes and commit the picture.
+render (it is drawn in the viewport only). Not part of CI: run it when the add-on's look changes and commit
+the picture.
 
 Usage: ``render_addon_screenshot.py --capture OUT/plain --frame 40 [--source FRAMES] [--scale 2] [--full]
 -o docs/images/blender_addon_camera.png`` (cropped around the walker unless ``--full``).
