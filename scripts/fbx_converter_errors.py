@@ -5,12 +5,13 @@ existing output stays byte-identical, no temporary file is left beside it).
 
 Cases: a missing input, a text file named ``.glb``, a GLB cut short, a glTF without gaitcap's frame rate (the
 message says to give ``--fps``), a glTF without an armature, an existing output without ``--force``, an output
-in a missing folder, and bad usage. A good conversion with ``--force`` over an existing output must replace it.
+in a missing folder, bad usage, and a Python without bpy (the message says how to get it). A good conversion with ``--force`` over an existing output must replace it.
 
 Usage: ``fbx_converter_errors.py`` (inside the project's venv, which has bpy); exits 1 when a case fails.
 """
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -39,9 +40,17 @@ def drop_skin(doc: dict) -> None:
         node.pop("mesh", None)
 
 
-def run(args: list) -> subprocess.CompletedProcess:
+def run(args: list, env=None) -> subprocess.CompletedProcess:
     """Runs the converter with ``args``."""
-    return subprocess.run([sys.executable, str(CONVERTER), *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, str(CONVERTER), *args], capture_output=True, text=True, env=env)
+
+
+def without_bpy(folder: Path) -> dict:
+    """An environment in which ``import bpy`` fails (a module of that name that raises ImportError)."""
+    fake = folder / "no_bpy"
+    fake.mkdir()
+    (fake / "bpy.py").write_text('raise ImportError("no bpy here")\n')
+    return {**os.environ, "PYTHONPATH": str(fake)}
 
 
 def expect(name: str, proc, code: int, pattern: str, folder: Path, keep: dict) -> bool:
@@ -92,6 +101,11 @@ def main() -> int:
         ]
         for name, args, code, pattern in cases:
             results.append(expect(name, run(args), code, pattern, d, keep))
+        with tempfile.TemporaryDirectory() as other:
+            proc = run([str(d / "walk.glb"), out], env=without_bpy(Path(other)))
+        results.append(expect("a Python without bpy", proc, 1,
+                              r"^error: this Python cannot import bpy; run it with a Python that has the bpy module "
+                              r".*blender -b --python gltf_to_fbx\.py -- IN OUT", d, keep))
         good = run([str(d / "walk.glb"), str(d / "walk.fbx"), "--force"])
         replaced = (d / "walk.fbx").read_bytes()
         ok = good.returncode == 0 and replaced[:18] == b"Kaydara FBX Binary" and not list(d.glob(".*partial"))
