@@ -5,7 +5,8 @@ existing output stays byte-identical, no temporary file is left beside it).
 
 Cases: a missing input, a text file named ``.glb``, a GLB cut short, a glTF without gaitcap's frame rate (the
 message says to give ``--fps``), a glTF without an armature, an existing output without ``--force``, an output
-in a missing folder, bad usage, and a Python without bpy (the message says how to get it). A good conversion with ``--force`` over an existing output must replace it.
+in a missing folder, bad usage, and a Python without bpy (the message says how to get it). A good conversion
+with ``--force`` over an existing output must replace it.
 
 Usage: ``fbx_converter_errors.py`` (inside the project's venv, which has bpy); exits 1 when a case fails.
 """
