@@ -3,8 +3,9 @@
 
 Each case copies ``tests/golden/normative`` into a temporary folder, breaks one thing in one file (a joint moved
 by 3 mm at one frame or in the rest pose, a missing accessor bound, a mesh under a joint, metersPerUnit or the
-animation's scales removed, a wrong frame rate), runs the check on it, and expects exit status 1 with messages
-that name the broken file, frame and joint. A check that passes a broken input fails this script.
+animation's scales removed, a wrong frame rate, a camera moved; for the FBX check, an FBX converted from a
+broken glTF, turned the wrong way, at the wrong rate or in metres), runs the check on it, and expects exit
+status 1 with messages that name the broken file, frame and joint. A check that passes a broken input fails this script.
 
 Usage: ``self_test_checks.py [--only NAME]``; run inside the project's venv (bpy, usd-core) with node on PATH.
 """
