@@ -12,9 +12,9 @@ In a fresh empty Blender 5.0 scene (bpy module, headless):
   camera 10x too wide; that known factor is divided out, see ``blender_import_check.py``); BVH carries no camera,
   so it is built from ``camera.json`` (orthographic ``ortho_scale = max(W, H) * metres_per_pixel``, or a pinhole
   with ``lens = f_px * 36 / W``; the Y-up pose turned into Blender's Z-up by the importers' +90 degree rotation
-  about X, FORMATS.md 5.1);
+  about X, docs/formats.md 5.1);
 - the stick figure is the export's own skinned mesh for glTF and USD; for BVH one is built (a cylinder per bone
-  and a sphere per joint, one vertex group per bone at weight 1, with an Armature modifier, FORMATS.md 5.2);
+  and a sphere per joint, one vertex group per bone at weight 1, with an Armature modifier, docs/formats.md 5.2);
 - every ``--every``-th captured frame is rendered (Workbench by default, flat colour, transparent film,
   Standard view transform) and alpha-composited over the source frame with crosses at the capture's joints,
   into ``CHECK/frames/NNNNNN.png`` and ``CHECK/overlay.mp4`` (ffmpeg);
@@ -26,7 +26,7 @@ In a fresh empty Blender 5.0 scene (bpy module, headless):
   joint, and max/mean/p95 per joint and overall).
 
 When a ``truth.json`` lies in or beside the frames folder (the synthetic walker), the same numbers are also
-computed against the true joints (one global left/right swap allowed, CONVENTIONS.md); they are reported only.
+computed against the true joints (one global left/right swap allowed, docs/conventions.md); they are reported only.
 
 Exits 1 when any joint is more than ``--threshold-px`` (default 1 px) from the capture, naming frame and joint.
 

@@ -18,7 +18,7 @@ For each of ``walk.bvh``, ``walk.glb``, ``walk.gltf`` and ``walk.usda``, in a fr
 
 At every keyed frame, the world position of every bone head (``armature.matrix_world @ pose_bone.head``)
 must equal the reference joint position (``tests/golden/reference/joints.json``) within 1 mm, after the
-importers' documented Y-up to Z-up conversion (FORMATS.md 1.2, 2.2, 3.4): ``(x, y, z) -> (x, -z, y)``. BVH and
+importers' documented Y-up to Z-up conversion (docs/formats.md 1.2, 2.2, 3.4): ``(x, y, z) -> (x, -z, y)``. BVH and
 glTF bake it into the bones; USD puts a +90 degree X rotation on the SkelRoot empty, which ``matrix_world``
 includes.
 
@@ -104,7 +104,7 @@ def armature_and_action(bpy, label: str):
     ad = arm.animation_data
     if ad is None or ad.action is None:
         raise CheckError(f"{label}: the armature {arm.name} has no action")
-    # Blender 5.0 has no Action.fcurves: read the channel bag of the armature's slot (FORMATS.md 2.2).
+    # Blender 5.0 has no Action.fcurves: read the channel bag of the armature's slot (docs/formats.md 2.2).
     bag = anim_utils.action_get_channelbag_for_slot(ad.action, ad.action_slot)
     fcurves = list(bag.fcurves) if bag else []
     if not fcurves:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent check of a synthetic walker's ground truth (``gaitcap synth`` output).
 
-Recomputes every stored joint angle from the stored 2-D joints with the formulas of ``CONVENTIONS.md``
+Recomputes every stored joint angle from the stored 2-D joints with the formulas of ``docs/conventions.md``
 (written here again in numpy, independently of the Rust code), and checks that frames flagged visible have
 every joint inside the image, that the masks (when present) cover the joints, and that heel strikes recur
 at the gait period.

@@ -4,7 +4,7 @@
 Checks, each failure naming file, frame and joint:
 
 1. ``pxr.UsdValidation`` with every registered validator reports nothing (usd-core 26.11 has no
-   ``usdchecker`` binary; FORMATS.md section 3.3).
+   ``usdchecker`` binary; docs/formats.md section 3.3).
 2. Stage metadata: ``metersPerUnit`` authored and 1, ``upAxis`` Y, ``timeCodesPerSecond`` and
    ``framesPerSecond`` equal to the capture's fps, ``startTimeCode``/``endTimeCode`` the first and last source
    frame, a default prim that is a SkelRoot.

@@ -1,4 +1,4 @@
-//! Sagittal joint angles from 2-D joint positions, exactly as `CONVENTIONS.md` defines them.
+//! Sagittal joint angles from 2-D joint positions, exactly as `docs/conventions.md` defines them.
 //!
 //! Image coordinates have x to the right and y downwards. Angles are measured in the walker's own sagittal
 //! frame, where "forward" is the walking direction: for a right-to-left walker (`direction = -1`) x is mirrored.

@@ -1,7 +1,7 @@
 //! Anthropometric body proportions (fractions of stature H).
 //!
 //! Source: Winter DA, *Biomechanics and Motor Control of Human Movement* (4th ed., 2009), Fig. 4.1, after
-//! Drillis & Contini (1966); copied in `shared/data/anthropometry.csv` with provenance. The sagittal leg depths
+//! Drillis & Contini (1966); copied in `src/model/data/anthropometry.csv` with provenance. The sagittal leg depths
 //! (widths seen from the side) are not in Drillis & Contini: they are approximate adult values, which is why the
 //! method re-estimates leg widths by Hough (Eq. 4 of the paper).
 
@@ -52,7 +52,7 @@ impl Default for Proportions {
     }
 }
 
-/// Winter's proportions (Fig. 4.1), the values in `shared/data/anthropometry.csv`.
+/// Winter's proportions (Fig. 4.1), the values in `src/model/data/anthropometry.csv`.
 pub const WINTER: Proportions = Proportions {
     hip_height: 0.530,
     knee_height: 0.285,

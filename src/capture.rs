@@ -1,5 +1,5 @@
 //! The capture file, `capture.json` (format `gaitcap.capture`, version 1): the contract between the extraction
-//! stages, the rig and exporters, the scripts and the users. Field for field as `CONVENTIONS.md` specifies it.
+//! stages, the rig and exporters, the scripts and the users. Field for field as `docs/conventions.md` specifies it.
 //!
 //! The same per-frame records are used by the synthetic walker's ground truth (`truth.json`), which adds
 //! `visible` per frame and `heel_strikes` per leg. Readers ignore fields they do not know; a file of a newer
@@ -70,7 +70,7 @@ pub struct LegRecord {
     pub hip_deg: f64,
     /// Knee flexion.
     pub knee_deg: f64,
-    /// Ankle dorsiflexion (see `CONVENTIONS.md`).
+    /// Ankle dorsiflexion (see `docs/conventions.md`).
     pub ankle_deg: f64,
     /// Confidence in [0, 1]: low where the leg is occluded or edge evidence is weak.
     pub confidence: f64,
@@ -78,7 +78,7 @@ pub struct LegRecord {
     pub joints_px: LegJoints,
 }
 
-/// Both legs. Left and right are the walker's own (see `CONVENTIONS.md`, "Walking direction and sides").
+/// Both legs. Left and right are the walker's own (see `docs/conventions.md`, "Walking direction and sides").
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Legs {
     /// The walker's left leg.

@@ -4,7 +4,7 @@
 //! [`Evaluation`]: per-joint RMS and mean absolute angle error in degrees, coverage of the frames where the
 //! walker is fully in view, 2-D joint error as a percentage of the walker's height, and the errors of the
 //! gait period, velocity, height and direction. One global swap of left and right for the whole sequence is
-//! allowed, never per frame (`CONVENTIONS.md`), because a side view cannot always tell the legs apart.
+//! allowed, never per frame (`docs/conventions.md`), because a side view cannot always tell the legs apart.
 
 use serde::{Deserialize, Serialize};
 

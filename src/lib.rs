@@ -2,7 +2,7 @@
 //!
 //! The extraction core follows Wagg & Nixon, "Automated Markerless Extraction of Walking People Using Deformable
 //! Contour Models", *Computer Animation and Virtual Worlds* 15(3-4):399-406, 2004. Data flows one way, each
-//! stage a module that takes one plain type and hands on the next (see `DESIGN.md`):
+//! stage a module that takes one plain type and hands on the next (see `docs/design.md`):
 //! frames ([`io`]) -> moving edges -> global motion -> gait model ([`model`]) -> contours -> [`capture`],
 //! then rig and exporters ([`exporters`]). Conventions for angles, units and the capture file are in
 //! [`angles`] and [`capture`].

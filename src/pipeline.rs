@@ -43,7 +43,7 @@ pub struct PipelineConfig {
     pub track: TrackConfig,
 }
 
-/// Default walker height when none is given (`CONVENTIONS.md`).
+/// Default walker height when none is given (`docs/conventions.md`).
 pub const DEFAULT_HEIGHT_M: f64 = 1.75;
 
 impl Default for PipelineConfig {

@@ -1,34 +1,21 @@
-//! The real side-view walk in `shared/real_footage/sports2d_outdoor_park/demo.mp4` (Sports2D demo clip,
+//! The real side-view walk in `samples/real/sports2d_outdoor_park/demo.mp4` (Sports2D demo clip,
 //! BSD-3-Clause; 1768x994, 30 fps, outdoor, backlit, a second person jumping on a box nearby, the walker
 //! entering from behind a tree). There is no ground truth: the test checks that the capture stays on the
 //! walker and not on the jumping man, covers the frames where she is clear of the tree, walks right to left,
-//! and gives a human gait period. The clip is not copied into the repository; it is read from `../shared`.
+//! and gives a human gait period. The clip's licence and source are beside it in the samples folder.
 
 use std::path::PathBuf;
 use std::process::Command;
 
 use gaitcap::capture::Capture;
 
-fn clip() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/real_footage/sports2d_outdoor_park/demo.mp4");
-    if p.exists() {
-        Some(p)
-    } else {
-        // In CI the shared folder is always beside the clone: its absence there is a failure.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "{} is missing",
-            p.display()
-        );
-        eprintln!("skipping: {} not found", p.display());
-        None
-    }
+fn clip() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("samples/real/sports2d_outdoor_park/demo.mp4")
 }
 
 #[test]
 fn stays_on_the_walker_in_real_outdoor_footage() {
-    let Some(video) = clip() else { return };
+    let video = clip();
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join("real");
     let run = Command::new(env!("CARGO_BIN_EXE_gaitcap"))

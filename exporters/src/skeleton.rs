@@ -457,7 +457,7 @@ mod tests {
         };
         let p = s.world_positions(&m, 0);
         assert!((p[0] - Vec3::new(0.0, 1.0, 0.5)).length() < 1e-6);
-        // FORMATS.md 3.3: knee +45° about X puts the ankle at (0, 0.2318, 0.1818).
+        // docs/formats.md 3.3: knee +45° about X puts the ankle at (0, 0.2318, 0.1818).
         let d = 0.45 * std::f32::consts::FRAC_1_SQRT_2;
         assert!(
             (p[2] - Vec3::new(0.0, 0.55 - d, 0.5 - d)).length() < 1e-6,

@@ -228,7 +228,7 @@ mod gltf_tests {
         roundtrip(true, Projection::Pinhole { focal_px: 800.0 });
     }
 
-    /// The document itself: validator requirements from FORMATS.md 2.1.
+    /// The document itself: validator requirements from docs/formats.md 2.1.
     #[test]
     fn document_structure() {
         let dir = tempfile::tempdir().unwrap();

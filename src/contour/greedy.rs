@@ -32,11 +32,11 @@ pub struct SnakeWeights {
     pub alpha: f64,
     /// Curvature weight beta (Williams & Shah: 1).
     pub beta: f64,
-    /// Temporal continuity weight gamma (METHOD.md 1.6: 0.5-1).
+    /// Temporal continuity weight gamma (docs/method.md 1.6: 0.5-1).
     pub gamma: f64,
     /// Image weight lambda (Williams & Shah's gamma, 1.2).
     pub lambda: f64,
-    /// Leg-width weight rho (METHOD.md 1.6: 0.5-1).
+    /// Leg-width weight rho (docs/method.md 1.6: 0.5-1).
     pub rho: f64,
     /// Neighbourhood radius in pixels (1 = 3x3 as Williams & Shah, 2 = 5x5).
     pub radius: i32,

@@ -40,14 +40,14 @@ pub struct ContourConfig {
     pub leg_weights: SnakeWeights,
     /// Snake weights for the upper body (Eqs. 6, 7; no leg-width term).
     pub body_weights: SnakeWeights,
-    /// Contour points per leg side, hip to ankle (METHOD.md 1.6 proposes 10-15 per segment side; 16 spans
+    /// Contour points per leg side, hip to ankle (docs/method.md 1.6 proposes 10-15 per segment side; 16 spans
     /// both segments at about 10 px spacing for a 300 px walker).
     pub points_per_side: usize,
     /// Points on the upper-body outline.
     pub body_points: usize,
     /// Iteration cap.
     pub max_iterations: usize,
-    /// Stop when fewer than this fraction of all points moved in an iteration (METHOD.md 4: about 2 %).
+    /// Stop when fewer than this fraction of all points moved in an iteration (docs/method.md 4: about 2 %).
     pub converged_fraction: f64,
 }
 

@@ -19,7 +19,7 @@
 //!    and y); a robust line through the x positions gives the final velocity, and the walker's box gives the
 //!    frames where it is fully in view.
 //! 4. *Period and phase* (`period.rs`, Fig. 3): the outer-leg-region edge fraction over the in-view frames has
-//!    the step period; stride = 2 steps. Its maxima mark heel strike + 5 % of the stride (`METHOD.md` §1.3).
+//!    the step period; stride = 2 steps. Its maxima mark heel strike + 5 % of the stride (`docs/method.md` §1.3).
 //! 5. *Eq. 3*: `dy_t = A_y sin(2(ωt + φ_h) + ψ)` (y down), amplitude and offset fitted to the tracked torso
 //!    heights when that fit is plausible, else the paper's `ψ = π/4` (i.e. `+π/8` inside the `sin 2(·)`) and
 //!    `A_y = 0.013 H`; then a second accumulation with `dy_t`, from which the height and the head and torso
@@ -32,7 +32,7 @@
 //! **Deviations.** The coarse velocity search uses two-frame accumulations (the lag spectrum) instead of a
 //! dense scan of Eq. 1, so its cost is independent of the velocity range; the full Eq. 1 is then evaluated
 //! only near the candidates. The paper gives no search range, thresholds or template details; those here are
-//! `METHOD.md` proposals, documented on each field.
+//! `docs/method.md` proposals, documented on each field.
 
 mod accumulate;
 mod period;
@@ -90,7 +90,7 @@ impl Default for LegRegion {
 #[serde(default)]
 pub struct GlobalConfig {
     /// Slowest walking speed searched, statures per second (default 0.25; walking is 0.8-1.9 m/s at 1.5-1.95
-    /// m stature, 0.41-1.27 H/s, `METHOD.md` §1.2/§3.3, widened for slow gait).
+    /// m stature, 0.41-1.27 H/s, `docs/method.md` §1.2/§3.3, widened for slow gait).
     pub min_speed_heights_per_s: f64,
     /// Fastest speed, statures per second (default 2.0, fast walking and jogging).
     pub max_speed_heights_per_s: f64,
@@ -140,17 +140,17 @@ pub struct GlobalConfig {
     /// Tracking search reach either side of the predicted position, walker heights (default 0.03).
     pub track_reach: f64,
     /// Plausible step (half-stride) period range, seconds (default 0.35-0.8 s: cadence 75-170 steps/min,
-    /// `METHOD.md` §1.3's 0.4-0.75 s widened).
+    /// `docs/method.md` §1.3's 0.4-0.75 s widened).
     pub step_period_s: (f64, f64),
     /// Lowest periodicity (normalised autocorrelation at the step lag) accepted as a gait (default 0.1);
     /// below 0.3 a warning is given.
     pub min_periodicity: f64,
     /// Delay of the outer-leg-signal maximum after heel strike, fraction of the stride (default 0.05,
-    /// `METHOD.md` §1.3: the legs are furthest apart just after heel strike).
+    /// `docs/method.md` §1.3: the legs are furthest apart just after heel strike).
     pub peak_after_heel_strike: f64,
     /// Outer-leg region of Fig. 3.
     pub leg_region: LegRegion,
-    /// Eq. 3 amplitude when it is not fitted, walker heights (default 0.013 H, 2.2 cm at 1.7 m; `METHOD.md`
+    /// Eq. 3 amplitude when it is not fitted, walker heights (default 0.013 H, 2.2 cm at 1.7 m; `docs/method.md`
     /// §1.4 from Winter's Table A.1).
     pub dy_amplitude: f64,
     /// Fit Eq. 3's amplitude and phase offset to the tracked torso (default true); when false, or when the

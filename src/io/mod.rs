@@ -36,7 +36,7 @@ pub struct InputConfig {
     pub keep_colour: bool,
 }
 
-/// Frame rate assumed for a folder of frames when `--fps` is not given (`CONVENTIONS.md`).
+/// Frame rate assumed for a folder of frames when `--fps` is not given (`docs/conventions.md`).
 pub const DEFAULT_FPS: f64 = 25.0;
 
 /// Size, rate and length of a sequence.

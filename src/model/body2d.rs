@@ -2,7 +2,7 @@
 //! knee, ankle, heel and toe positions, and leg outlines, for a body scaled to the walker's height.
 //!
 //! Segment lengths are Winter's proportions ([`crate::body::WINTER`]); leg widths start at the recalled adult
-//! sagittal depths and are replaced by the Hough estimates of Eq. 4. Angles follow `CONVENTIONS.md`
+//! sagittal depths and are replaced by the Hough estimates of Eq. 4. Angles follow `docs/conventions.md`
 //! ([`crate::angles`]), so forward kinematics here is the exact inverse of [`crate::angles::leg_angles`].
 
 use glam::DVec2;
@@ -108,7 +108,7 @@ impl LegGeometry {
     }
 }
 
-/// Joint positions of one leg from its hip position and angles (`CONVENTIONS.md`; `ankle_deg` is the
+/// Joint positions of one leg from its hip position and angles (`docs/conventions.md`; `ankle_deg` is the
 /// image-plane dorsiflexion of the ankle->toe line).
 pub fn leg_joints(
     hip: DVec2,

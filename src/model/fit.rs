@@ -33,11 +33,11 @@ use crate::capture::LegJoints;
 /// Amplitude of pelvic axial rotation, degrees (Eq. 2: "approximately 5 deg for normal gait").
 pub const PELVIS_AMPLITUDE_DEG: f64 = 5.0;
 /// Phase of the pelvic rotation peak (right hip most forward) after right heel strike, fraction of the
-/// cycle (first harmonic of the Schwartz 2008 mean curve, METHOD.md 1.4).
+/// cycle (first harmonic of the Schwartz 2008 mean curve, docs/method.md 1.4).
 pub const PELVIS_PEAK_PHASE: f64 = 0.08;
-/// Amplitude of the vertical oscillation, fraction of height (METHOD.md 1.4: 2.2 cm at 1.7 m).
+/// Amplitude of the vertical oscillation, fraction of height (docs/method.md 1.4: 2.2 cm at 1.7 m).
 pub const VERTICAL_AMPLITUDE: f64 = 0.013;
-/// Phase of the body's lowest point after each heel strike, fraction of the cycle (METHOD.md 1.4: 2-5 %).
+/// Phase of the body's lowest point after each heel strike, fraction of the cycle (docs/method.md 1.4: 2-5 %).
 pub const VERTICAL_LOW_PHASE: f64 = 0.04;
 
 /// Which leg is nearer the camera.
@@ -231,7 +231,7 @@ pub struct FitConfig {
     pub offset_bound_deg: f64,
     /// Whether the knee curve's timing ([`JointAdjust::shift`]) is fitted besides its offset and scale: people
     /// differ in when they flex the knee for swing (toe-off at 59 % in the Schwartz children's mean, about
-    /// 60 % for Winter's adult, 65 % in Vicon's normal file, METHOD.md 3.2). On the synthetic walker it took
+    /// 60 % for Winter's adult, 65 % in Vicon's normal file, docs/method.md 3.2). On the synthetic walker it took
     /// the rigid knee's mean RMS from 6.74 to 6.50 deg and its worst scene from 10.8 to 9.9 deg.
     pub knee_timing: bool,
     /// Bound on the knee's timing shift, fraction of the cycle: a few times the 2 % between the swing peaks
@@ -298,7 +298,7 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// The near leg (`CONVENTIONS.md`: the right leg for a left-to-right walker).
+    /// The near leg (`docs/conventions.md`: the right leg for a left-to-right walker).
     pub fn near_leg(&self) -> Leg {
         if self.track.direction >= 0 {
             Leg::Right

@@ -7,7 +7,7 @@
 //! the expected range, gives the leg width of that frame and its strength `p_t`: the innermost strong line
 //! on each side if they make a pair, else the strongest pair; [`weighted_width`] combines frames by Eq. 4,
 //! `w_m = sum(p_t w_t) / sum(p_t)`. The paper publishes no Hough parameters: the defaults below follow
-//! `METHOD.md` 1.5 (theta within +-12 deg of the model angle, 1 deg and 1 px bins), except that the widths
+//! `docs/method.md` 1.5 (theta within +-12 deg of the model angle, 1 deg and 1 px bins), except that the widths
 //! searched are a wide absolute range in units of height rather than 0.5-1.6 times the bare-leg prior, which
 //! cannot find wide trousers (three times the bare ankle); the pair must straddle the model axis instead.
 
@@ -27,7 +27,7 @@ const MIN_BAND_FRACTION: f64 = 0.3;
 /// Hough settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HoughConfig {
-    /// Half range of line orientations searched about the model's segment angle, degrees (METHOD.md: 10-15).
+    /// Half range of line orientations searched about the model's segment angle, degrees (docs/method.md: 10-15).
     pub theta_half_range_deg: f64,
     /// Orientation bin, degrees.
     pub theta_step_deg: f64,
@@ -57,7 +57,7 @@ pub struct HoughConfig {
 /// Where the other leg is in the same cloth its thigh hides this thigh's inner edge wherever the two
 /// overlap, and the strong pairs come from frames where the thighs nearly cross: the pair spans both, and
 /// on the synthetic walker's wide trousers the knee above reads up to 14.7 % too wide with [`Self::All`].
-/// [`Self::ClearOfOtherLeg`] (METHOD.md 1.5: reject the frames where the legs overlap), the default,
+/// [`Self::ClearOfOtherLeg`] (docs/method.md 1.5: reject the frames where the legs overlap), the default,
 /// measures it within 4.3 % on every scene. (Before the fit's outline stopped the back edges at the bent
 /// knee's inner corner, `body2d::inner_knee_cut`, the rigid fit refitted with those accurate widths lost
 /// the knee on two wide-trouser scenes.)

@@ -321,7 +321,7 @@ fn eq4_inliers(mut pairs: Vec<LinePair>) -> Option<(f64, usize)> {
 }
 
 /// The knee-above pairs Eq. 4 may average with [`KneeAboveFrames::ClearOfOtherLeg`]: those of frames where
-/// the other leg's thigh is clear of this one at the knee (METHOD.md 1.5: reject the frames where the legs
+/// the other leg's thigh is clear of this one at the knee (docs/method.md 1.5: reject the frames where the legs
 /// overlap), and not faint.
 ///
 /// `frames` holds each frame's pair (its width read at the knee) and how far the other leg's knee lies

@@ -1,11 +1,11 @@
 //! Normative sagittal gait curves over one cycle (heel strike to heel strike), as periodic Hermite splines.
 //!
-//! The data are `data/normative_gait.csv`, copied verbatim from `shared/data/normative_gait.csv` with its
+//! The data are `data/normative_gait.csv` (described in `docs/method.md` §3), kept with its
 //! provenance header: Schwartz, Rozumalski & Trost (2008) "Free" speed means and SDs (typically developing
 //! children), the derived image-plane `thigh_to_vertical_deg` (= hip flexion - pelvic tilt: Plug-in-Gait hip
 //! flexion is femur relative to the pelvis, so it must not be used as the image-plane thigh angle), one adult
 //! subject's stride from Winter's Table A.1 (`winter_*`) and Vicon's normal curves (`vicon_*`). Signs follow
-//! `CONVENTIONS.md`. The paper (Fig. 4) used Winter (1991) means, which are not publicly available.
+//! `docs/conventions.md`. The paper (Fig. 4) used Winter (1991) means, which are not publicly available.
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -161,7 +161,7 @@ mod tests {
     #[test]
     fn embedded_curves_have_the_documented_key_values() {
         let c = NormativeCurves::embedded();
-        // METHOD.md 3.2: thigh to vertical 23.6 at heel strike, -17.6 at 52 %; knee swing peak 59.1 at 72 %.
+        // docs/method.md 3.2: thigh to vertical 23.6 at heel strike, -17.6 at 52 %; knee swing peak 59.1 at 72 %.
         assert!((c.hip.mean.sample(0.0) - 23.640).abs() < 1e-9);
         assert!((c.hip.mean.sample(0.52) + 17.6).abs() < 0.2);
         assert!((c.knee.mean.sample(0.72) - 59.1).abs() < 0.2);

@@ -5,7 +5,7 @@
 //! Computed from the mean gait (the normative curves) and the mean leg shape (anthropometric widths), as the
 //! paper says. In a side view the near leg is in front, so only the far leg is occluded: a far-leg contour
 //! point is hidden when it falls inside the near leg's outline, the near leg being half a cycle away.
-//! Smoothing follows METHOD.md 1.6 (Gaussian, sigma about 2 contour points and about 2 % of the cycle).
+//! Smoothing follows docs/method.md 1.6 (Gaussian, sigma about 2 contour points and about 2 % of the cycle).
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -21,9 +21,9 @@ pub struct OcclusionConfig {
     pub phases: usize,
     /// Contour points per leg side, hip to ankle.
     pub points: usize,
-    /// Spatial smoothing, sigma in contour points (METHOD.md 1.6).
+    /// Spatial smoothing, sigma in contour points (docs/method.md 1.6).
     pub sigma_points: f64,
-    /// Temporal smoothing, sigma as a fraction of the cycle (METHOD.md 1.6).
+    /// Temporal smoothing, sigma as a fraction of the cycle (docs/method.md 1.6).
     pub sigma_cycle: f64,
 }
 
@@ -228,10 +228,10 @@ mod tests {
                 / 22.0
         };
         // Heel strike (0 %): legs furthest apart, far leg mostly visible. Thighs cross near 20 % and 70 %
-        // (METHOD.md 1.3): much of the far leg is hidden there.
+        // (docs/method.md 1.3): much of the far leg is hidden there.
         // Heel strike and opposite heel strike (0 %, 50 %): legs furthest apart, the far leg mostly visible
         // (the top of the thigh always overlaps at the shared hip). Where the legs cross (thighs at about
-        // 20 % / 70 %, shanks at about 34 % / 84 %; METHOD.md 1.3) a good part of it is hidden.
+        // 20 % / 70 %, shanks at about 34 % / 84 %; docs/method.md 1.3) a good part of it is hidden.
         assert!(
             mean_vis(0.0) > 0.8 && mean_vis(0.5) > 0.8,
             "{} {}",

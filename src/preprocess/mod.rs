@@ -5,7 +5,7 @@
 //!
 //! **Method.**
 //! * Background `B_t`: per-pixel median of the frames within ±[`PreprocessConfig::background_half_window_s`]
-//!   of `t` (`METHOD.md` §1.1). It is computed on a key grid every [`PreprocessConfig::background_step_s`]
+//!   of `t` (`docs/method.md` §1.1). It is computed on a key grid every [`PreprocessConfig::background_step_s`]
 //!   with a sliding 256-bin histogram per pixel and an incremental median pointer (`background.rs`): each
 //!   frame is added and removed once, no sort per pixel per frame.
 //! * Foreground `M_t = dilate(|I_t − B_t| > τ)` with τ = [`PreprocessConfig::foreground_threshold`].
@@ -15,7 +15,7 @@
 //! mask is not stored; the key backgrounds are (one plane per key, 1/5 of the frames at the defaults), so
 //! [`MotionEdges::foreground`] recomputes `M_t` from the sequence for any stage that needs it.
 //!
-//! **Deviations.** The paper names neither the edge operator nor the window; these are the `METHOD.md`
+//! **Deviations.** The paper names neither the edge operator nor the window; these are the `docs/method.md`
 //! proposals, with the window widened from ±10-15 frames to ±1 s so that a stance foot (stationary for about
 //! 0.6 s, 60 % of a one-second stride) is still removed from the background. Interlaced video is not
 //! de-interlaced here.
@@ -45,9 +45,9 @@ pub struct PreprocessConfig {
     /// Spacing of the key backgrounds, seconds (default 0.2: every 5 frames at 25 fps). Frames between keys
     /// use their key's background; the background drifts little in 0.2 s.
     pub background_step_s: f64,
-    /// Foreground threshold τ on `|I_t − B_t|`, grey levels (default 20, inside `METHOD.md`'s 15-25).
+    /// Foreground threshold τ on `|I_t − B_t|`, grey levels (default 20, inside `docs/method.md`'s 15-25).
     pub foreground_threshold: u8,
-    /// Dilation radius of the foreground mask, pixels (default 2, `METHOD.md` §1.1): the Sobel kernel's reach
+    /// Dilation radius of the foreground mask, pixels (default 2, `docs/method.md` §1.1): the Sobel kernel's reach
     /// (1 px) plus 1 px, so the edges on both sides of the walker's outline are kept. A property of the edge
     /// operator, not of the walker's size, so it is in pixels.
     pub dilate_px: usize,

@@ -1071,7 +1071,7 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
     h.push_str("<section id=\"time\"><h2>Joint angles over time</h2>");
     let _ = write!(
         h,
-        "<p class=\"note\">Sagittal angles in degrees as defined in CONVENTIONS.md (flexion positive). <span class=\"key\" style=\"background:var(--left)\"></span>left leg, <span class=\"key\" style=\"background:var(--right)\"></span>right leg; dashed verticals mark heel strikes. The ankle is shown with a constant {offset:+.1}° removed (see below).</p><div class=\"grid\">"
+        "<p class=\"note\">Sagittal angles in degrees as defined in docs/conventions.md (flexion positive). <span class=\"key\" style=\"background:var(--left)\"></span>left leg, <span class=\"key\" style=\"background:var(--right)\"></span>right leg; dashed verticals mark heel strikes. The ankle is shown with a constant {offset:+.1}° removed (see below).</p><div class=\"grid\">"
     );
     for a in Angle::ALL {
         h.push_str(&time_chart(capture, &events, a, offset)?);

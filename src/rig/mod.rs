@@ -2,7 +2,7 @@
 //! onto the source frames.
 //!
 //! In: a [`Capture`] (angles, 2-D joints, pelvis trajectory, subject height) and a [`RigConfig`]. Out: a
-//! [`Rig`] holding `exporters::{Skeleton, Motion, Camera}`. Conventions (`CONVENTIONS.md`): metres, Y up,
+//! [`Rig`] holding `exporters::{Skeleton, Motion, Camera}`. Conventions (`docs/conventions.md`): metres, Y up,
 //! right-handed, the walker moving along +X, so the walker's right side is +Z (forward x up). The side camera
 //! sits on the near side: +Z (looking down -Z) for a left-to-right walker, whose near leg is the right one,
 //! and -Z for a right-to-left walker. The projection is orthographic with the capture's pixel scale

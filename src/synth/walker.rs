@@ -20,7 +20,7 @@ use crate::model::normative::NormativeCurves;
 
 /// Stature range in metres, from the issue (covers the 5th-95th percentile of adult women and men).
 pub(crate) const HEIGHT_M: (f64, f64) = (1.5, 1.95);
-/// Cadence range in steps per minute, from the issue (METHOD.md 3.3: 99-124 normal pace, wider for slow/fast).
+/// Cadence range in steps per minute, from the issue (docs/method.md 3.3: 99-124 normal pace, wider for slow/fast).
 pub(crate) const CADENCE: (f64, f64) = (90.0, 125.0);
 /// Amplitude scale per joint: +-20 % of the base curve's excursion (the issue).
 pub(crate) const AMPLITUDE_SCALE: (f64, f64) = (0.8, 1.2);
@@ -44,11 +44,11 @@ pub(crate) const DRIFT_OFFSET_DEG: f64 = 1.2;
 pub(crate) const WARP: f64 = 0.04;
 /// Pelvic axial rotation amplitude, degrees (Eq. 2; the paper's A_p ~ 5, Schwartz per-subject ~ 6).
 pub(crate) const PELVIS_AMP_DEG: (f64, f64) = (4.0, 6.0);
-/// Phase of the peak of right-hip-forward rotation after right heel strike (METHOD.md 1.4: about 8 %).
+/// Phase of the peak of right-hip-forward rotation after right heel strike (docs/method.md 1.4: about 8 %).
 pub(crate) const PELVIS_PEAK_PHASE: (f64, f64) = (0.05, 0.11);
-/// Vertical oscillation amplitude as a fraction of H (METHOD.md 1.4: A_y ~ 0.013 H).
+/// Vertical oscillation amplitude as a fraction of H (docs/method.md 1.4: A_y ~ 0.013 H).
 pub(crate) const BOB_AMP: (f64, f64) = (0.011, 0.015);
-/// Phase of the lowest body position after each heel strike (METHOD.md 1.4: 2-5 %).
+/// Phase of the lowest body position after each heel strike (docs/method.md 1.4: 2-5 %).
 pub(crate) const BOB_LOW_PHASE: (f64, f64) = (0.02, 0.06);
 /// Minimum toe clearance of the swing foot, units of H: about 1.4 cm for a 1.75 m adult (typical 1-2 cm).
 const TOE_CLEARANCE: f64 = 0.008;

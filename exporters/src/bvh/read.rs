@@ -454,7 +454,7 @@ mod tests {
     use super::*;
     use crate::bvh::BvhUnits;
 
-    /// FORMATS.md 1.3's hand-written walk: hips −30° X, knee +45° X, cm.
+    /// docs/formats.md 1.3's hand-written walk: hips −30° X, knee +45° X, cm.
     const WALK: &str = "HIERARCHY
 ROOT Hips
 {
