@@ -7,27 +7,20 @@
 //! then rig and exporters ([`exporters`]). Conventions for angles, units and the capture file are in
 //! [`angles`] and [`capture`].
 
-pub mod angles;
-pub mod batch;
+pub mod analysis;
 pub mod body;
 pub mod capture;
 pub mod cli;
 pub mod contour;
-pub mod eval;
-pub mod events;
-pub mod export;
 pub mod global;
 pub mod io;
 pub mod model;
 pub mod output;
 pub mod pipeline;
-pub mod plane;
 pub mod preprocess;
 pub mod report;
 pub mod retarget;
 pub mod rig;
 pub mod synth;
-#[cfg(test)]
-mod test_walker;
 
 pub use gaitcap_exporters as exporters;

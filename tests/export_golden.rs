@@ -11,8 +11,8 @@ use std::process::Command;
 
 use common::files;
 use gaitcap::capture::Capture;
-use gaitcap::export::{write_all, ExportConfig};
 use gaitcap::exporters::{bvh, gltf};
+use gaitcap::output::export::{write_all, ExportConfig};
 use gaitcap::output::Overwrite;
 use gaitcap::rig::{self, fixture::normative_capture, RigConfig};
 

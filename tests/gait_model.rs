@@ -5,8 +5,8 @@
 //! Only the stages up to the model run here (moving edges, global motion, gait model); the final capture is
 //! scored by `pipeline_synth`.
 
+use gaitcap::analysis::eval::{evaluate, Evaluation};
 use gaitcap::capture::Capture;
-use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::global::{self, GlobalConfig};
 use gaitcap::model::{self, GaitFit, ModelConfig};
 use gaitcap::preprocess::{self, PreprocessConfig};

@@ -56,7 +56,7 @@ fn scene(seed: u64, distractor: bool) -> SynthConfig {
 }
 
 /// The in-memory sequence of a render of `cfg`, as the frame reader would give it.
-fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
+fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::io::plane::Plane<u8>>) -> Sequence {
     Sequence {
         info: SequenceInfo {
             width: cfg.width as usize,

@@ -1,8 +1,8 @@
 //! The whole extraction on the synthetic walker against its ground truth: the rigid gait model (issue 4)
 //! and the final capture (issue 5) against the raw normative prior, per seed.
 
+use gaitcap::analysis::eval::{evaluate, Evaluation};
 use gaitcap::capture::Capture;
-use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::pipeline::{self, PipelineConfig};
 use gaitcap::synth::{self, Background, SynthConfig, WalkDirection};
 

@@ -17,8 +17,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use gaitcap::capture::Capture;
-use gaitcap::export::{write_all, ExportConfig};
 use gaitcap::exporters::{Camera, Motion, Skeleton};
+use gaitcap::output::export::{write_all, ExportConfig};
 use gaitcap::output::Overwrite;
 use gaitcap::rig::{self, fixture::normative_capture, RigConfig};
 

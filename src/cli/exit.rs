@@ -16,10 +16,10 @@ use std::error::Error;
 use std::process::ExitCode;
 
 use crate::capture::CaptureFileError;
-use crate::export::ExportError;
 use crate::exporters::{bvh::BvhError, gltf::GltfError, usd::UsdError};
 use crate::global::GlobalError;
 use crate::io::IoError;
+use crate::output::export::ExportError;
 use crate::output::OutputError;
 use crate::pipeline::PipelineError;
 use crate::report::html::ReportError;

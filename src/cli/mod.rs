@@ -3,6 +3,8 @@
 //! Exit codes: 0 success, 1 other failures, 2 bad usage, 3 bad input, 4 no walker, 5 output cannot be written
 //! (see [`exit`]).
 
+pub mod batch;
+
 mod commands;
 pub mod exit;
 

@@ -23,7 +23,7 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Weights and search settings of the snake (the paper: "determined empirically").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

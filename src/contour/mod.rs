@@ -18,6 +18,7 @@
 //! against the measured shank.
 
 pub mod greedy;
+pub mod labelling;
 pub mod reestimate;
 pub mod track;
 
@@ -26,9 +27,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
-use crate::angles::{segment_angle_deg, wrap_deg};
+use crate::body::angles::{segment_angle_deg, wrap_deg};
+use crate::body::body2d::{leg_outline, LegWidths};
 use crate::body::Proportions;
-use crate::model::body2d::{leg_outline, LegWidths};
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
 use crate::model::occlusion::Occlusion;
@@ -494,7 +495,7 @@ fn measure_leg(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::angles::foot_direction;
+    use crate::body::angles::foot_direction;
     use crate::capture::LegJoints;
 
     /// The measured foot keeps the tracked foot's image direction whichever way the contour turns the shank.

@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ContourFrame, MeasuredLeg};
-use crate::angles::wrap_deg;
+use crate::body::angles::wrap_deg;
 use crate::model::fit::{coordinate_descent, FitConfig, GaitParams, Model, Param, RigidFrame};
 
 /// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below

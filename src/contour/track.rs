@@ -13,8 +13,8 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::angles::segment_direction;
-use crate::model::body2d::{
+use crate::body::angles::segment_direction;
+use crate::body::body2d::{
     leg_joints, leg_outline, outline_level, LegGeometry, LegWidths, SegmentOutline,
 };
 use crate::model::evidence::FrameEvidence;

@@ -12,7 +12,7 @@
 
 use rayon::prelude::*;
 
-use crate::plane::{nonzero_span, Plane};
+use crate::io::plane::{nonzero_span, Plane};
 
 /// Rows per parallel band of the accumulator.
 const BAND_ROWS: usize = 8;

@@ -55,7 +55,7 @@ pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
 
 use crate::body::{Proportions, WINTER};
 use crate::capture::Px;
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 use crate::preprocess::{MotionEdges, Throughput};
 
 /// Where the outer-leg-region signal is measured, in units of the walker's height H.

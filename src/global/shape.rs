@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::body::Proportions;
 use crate::capture::Px;
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// The walker's extent in an accumulation (its pixels, at the reference frame).
 #[derive(Clone, Copy, Debug, PartialEq)]

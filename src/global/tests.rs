@@ -1,6 +1,6 @@
 use super::*;
 use crate::preprocess::{moving_edges, PreprocessConfig};
-use crate::test_walker::TestScene;
+use crate::synth::test_walker::TestScene;
 
 fn run(scene: &TestScene) -> Result<GlobalMotion, GlobalError> {
     let seq = scene.render();

@@ -14,7 +14,7 @@ use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
 
 use super::accumulate::{accumulate, energy, Shifted, Span};
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Band x column projections of every frame.
 pub struct Projections {

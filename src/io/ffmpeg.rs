@@ -10,7 +10,7 @@ use std::process::{Child, ChildStdout, Command, Stdio};
 use serde::Deserialize;
 
 use super::{check_size, shown, Frame, InputConfig, IoError, SequenceInfo};
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// What ffprobe says of a video's first video stream.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::{check_size, lower_ext, shown, Frame, InputConfig, IoError, SequenceInfo, DEFAULT_FPS};
 use super::{IMAGE_EXTENSIONS, MAX_FRAME_PIXELS, MAX_FRAME_SIDE};
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Frames decoded per parallel batch: enough to keep two cores busy, small enough to bound memory.
 const BATCH: usize = 16;

@@ -5,6 +5,8 @@
 //! natural numeric order (`frame2` before `frame10`) and must all have the same size. Every error names the
 //! file and the problem.
 
+pub mod plane;
+
 mod ffmpeg;
 mod image_dir;
 
@@ -16,7 +18,7 @@ use thiserror::Error;
 pub use ffmpeg::{probe_video, VideoInfo};
 pub use image_dir::{list_frames, natural_cmp};
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Image file extensions read from a frame folder (lower case).
 pub const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg"];

@@ -8,7 +8,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// An axis-aligned pixel rectangle, `[x0, x1) x [y0, y1)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

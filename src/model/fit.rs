@@ -20,13 +20,13 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::body2d::{
-    hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
-    SegmentOutline,
-};
 use super::evidence::FrameEvidence;
 use super::normative::NormativeCurves;
 use super::occlusion::Occlusion;
+use crate::body::body2d::{
+    hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
+    SegmentOutline,
+};
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
@@ -688,9 +688,9 @@ pub fn refine(
 mod tests {
     use super::*;
     use crate::body::WINTER;
+    use crate::io::plane::Plane;
     use crate::model::evidence::{box_blur, Rect};
     use crate::model::occlusion::OcclusionConfig;
-    use crate::plane::Plane;
 
     /// A walker 200 px tall crossing a 420 x 300 image left to right over 30 frames, period 25 frames.
     fn track() -> Track {

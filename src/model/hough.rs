@@ -14,7 +14,7 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Fraction of the segment's length trimmed at each end at least, where the joint's bulge and the next
 /// segment confuse the edges.

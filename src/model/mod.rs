@@ -6,7 +6,6 @@
 //! In: [`MotionEdges`] and [`GlobalMotion`]. Out: [`GaitFit`]: the rigid model's per-frame angles and 2-D
 //! joints, the fitted parameters, leg widths and the occlusion model, which initialise the contours.
 
-pub mod body2d;
 pub mod evidence;
 pub mod fit;
 pub mod hermite;
@@ -19,7 +18,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use self::body2d::LegWidths;
 use self::evidence::{FrameEvidence, Rect};
 use self::fit::{FitConfig, GaitParams, Leg, Model, RigidFit, RigidFrame, Track};
 use self::hough::{
@@ -27,9 +25,10 @@ use self::hough::{
 };
 use self::normative::NormativeCurves;
 use self::occlusion::{Occlusion, OcclusionConfig};
+use crate::body::body2d::LegWidths;
 use crate::body::Proportions;
 use crate::global::GlobalMotion;
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 use crate::preprocess::MotionEdges;
 
 /// Settings of the gait model.

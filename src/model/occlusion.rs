@@ -10,8 +10,8 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use super::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
 use super::normative::NormativeCurves;
+use crate::body::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
 use crate::body::Proportions;
 
 /// Settings of the occlusion model.

@@ -11,7 +11,7 @@
 
 use rayon::prelude::*;
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Which frames each key background is computed from.
 #[derive(Clone, Debug, PartialEq, Eq)]

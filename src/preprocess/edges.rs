@@ -5,7 +5,7 @@
 //! gives a Sobel response of `4c`), so strength fits a `u8` without a per-sequence scale; 255 is a clamp that a
 //! step of full contrast just reaches. The 1-pixel frame border, where the 3x3 kernel has no support, is 0.
 
-use crate::plane::{nonzero_span, Plane};
+use crate::io::plane::{nonzero_span, Plane};
 
 /// Sobel magnitude / 4 of row `r1` with neighbours `r0` (above) and `r2` (below), written to `out` where
 /// `mask` is non-zero and 0 elsewhere.

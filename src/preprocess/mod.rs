@@ -32,8 +32,8 @@ use thiserror::Error;
 pub use background::{key_backgrounds, KeyGrid};
 pub use edges::{foreground_mask, moving_edge_frame, moving_edge_frame_with, EdgeScratch};
 
+use crate::io::plane::Plane;
 use crate::io::{Sequence, SequenceInfo};
-use crate::plane::Plane;
 
 /// Pre-processing settings. Times are in seconds, so the defaults hold at any frame rate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -288,7 +288,7 @@ pub fn benchmark(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_walker::{TestScene, TestWalker};
+    use crate::synth::test_walker::{TestScene, TestWalker};
 
     #[test]
     fn walker_edges_survive_and_static_clutter_does_not() {

@@ -5,7 +5,7 @@
 use font8x8::{UnicodeFonts, BASIC_FONTS};
 use glam::DVec2;
 
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];

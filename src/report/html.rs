@@ -5,7 +5,7 @@
 //!
 //! - the gait parameters (`extras.gait`) and warnings (`extras.warnings`),
 //! - hip, knee, ankle (per leg) and pelvic rotation over time, with the detected heel strikes,
-//! - the same angles over the normalised gait cycle (cut at each leg's heel strikes, [`crate::events::detect`])
+//! - the same angles over the normalised gait cycle (cut at each leg's heel strikes, [`crate::analysis::events::detect`])
 //!   against the normative mean ± 1 SD ([`NormativeCurves::embedded`]); the capture's image-plane ankle angle is
 //!   shown with its mean offset to the normative (clinical) ankle removed, which the page says,
 //! - per-leg confidence over time,
@@ -19,12 +19,12 @@ use std::path::Path;
 use plotters::prelude::*;
 use thiserror::Error;
 
+use crate::analysis::events::{self, EventKind, Side};
 use crate::capture::{Capture, FrameRecord, LegRecord};
-use crate::events::{self, EventKind, Side};
+use crate::io::plane::Plane;
 use crate::io::{FrameStream, InputConfig, IoError};
 use crate::model::normative::{Band, NormativeCurves};
 use crate::output::{write_bytes_atomic, OutputError};
-use crate::plane::Plane;
 use crate::report::draw::Rgb;
 use crate::report::overlay::{draw_frame, LEFT, RIGHT};
 use crate::rig::{self, joints, RigConfig};

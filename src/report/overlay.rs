@@ -10,7 +10,7 @@ use thiserror::Error;
 
 use super::draw::{disc, line, polyline, text, Rgb};
 use crate::capture::{Capture, FrameRecord, LegRecord, Px};
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 
 /// Left leg colour (blue).
 pub const LEFT: Rgb = [40, 120, 255];

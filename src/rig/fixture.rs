@@ -2,10 +2,10 @@
 
 use glam::DVec2;
 
-use crate::angles::leg_angles;
+use crate::body::angles::leg_angles;
+use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
 use crate::body::WINTER;
 use crate::capture::{Capture, FrameRecord, LegRecord, Source, Subject, CAPTURE_FORMAT};
-use crate::model::body2d::{hip_positions, leg_joints, LegGeometry};
 use crate::model::normative::NormativeCurves;
 
 /// A capture whose 2-D joints are the forward kinematics of the normative mean angles, made exactly as the

@@ -19,11 +19,11 @@ use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::analysis::events::{self, EventKind, Side};
+use crate::body::body2d::LegGeometry;
 use crate::body::Proportions;
 use crate::capture::{Capture, FrameRecord, LegRecord};
-use crate::events::{self, EventKind, Side};
 use crate::exporters::{Camera, GaitEvent, Joint, Motion, Pose, Projection, Skeleton};
-use crate::model::body2d::LegGeometry;
 
 /// What the arms do.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]

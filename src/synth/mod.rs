@@ -10,13 +10,16 @@
 //! drift; pelvic rotation of 4-6 degrees (Eq. 2) shifting the hips in antiphase; vertical oscillation of
 //! 0.011-0.015 H lowest just after heel strike; the pelvis path keeps the stance foot planted, which fixes the
 //! stride length from the leg geometry. The truth angles are computed from the drawn joints with
-//! [`crate::angles::leg_angles`], so they equal what any stage would measure from those joints.
+//! [`crate::body::angles::leg_angles`], so they equal what any stage would measure from those joints.
 //!
 //! `truth.json` `extras` holds `generator` (the [`SynthConfig`]), `person` (everything drawn for the walker,
 //! including `leg_widths_px` at the hip, above and below the knee and at the ankle, `cadence_steps_per_min`,
 //! `stride_px`, `stride_m`, `stride_over_height`), `contact` (the largest stance-foot slide in px over one
 //! stance, the largest supporting-foot distance from the ground line and the deepest any foot dips below
 //! it), `ground_y_px`, `seed`, and `distractor` when there is one.
+
+#[cfg(test)]
+pub(crate) mod test_walker;
 
 mod figure;
 mod raster;
@@ -31,13 +34,13 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::angles::leg_angles;
+use crate::body::angles::leg_angles;
 use crate::capture::{
     Capture, Contours, FrameRecord, HeelStrikes, LegContour, LegJoints, LegRecord, Legs, Source,
     Subject, CAPTURE_VERSION, TRUTH_FORMAT,
 };
+use crate::io::plane::Plane;
 use crate::output::{OutputError, Overwrite, StagedDir};
-use crate::plane::Plane;
 
 use raster::Canvas;
 use rng::Rng;

@@ -1,7 +1,7 @@
 //! Unit tests of the synthetic walker (integration tests that write files are in `tests/synth.rs`).
 
 use super::*;
-use crate::angles::leg_angles;
+use crate::body::angles::leg_angles;
 
 fn small(seed: u64) -> SynthConfig {
     SynthConfig {

@@ -13,7 +13,7 @@ use glam::DVec2;
 use serde::Serialize;
 
 use super::rng::Rng;
-use crate::angles::{foot_direction, segment_direction};
+use crate::body::angles::{foot_direction, segment_direction};
 use crate::body::WINTER;
 use crate::model::hermite::PeriodicSpline;
 use crate::model::normative::NormativeCurves;

@@ -6,10 +6,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use gaitcap::body::body2d::LegGeometry;
 use gaitcap::body::WINTER;
 use gaitcap::capture::Capture;
 use gaitcap::io::{Sequence, SequenceInfo};
-use gaitcap::model::body2d::LegGeometry;
 use gaitcap::model::normative::NormativeCurves;
 use gaitcap::synth::{Background, SynthConfig, Trousers, WalkDirection};
 /// How many seeds to run: `GAITCAP_SEEDS` if set (for a quicker look), else 20.
@@ -62,7 +62,7 @@ pub fn scene_name(cfg: &SynthConfig) -> String {
 }
 
 /// The in-memory sequence of a synthetic render, as the frame reader would give it.
-pub fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
+pub fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::io::plane::Plane<u8>>) -> Sequence {
     Sequence {
         info: SequenceInfo {
             width: cfg.width as usize,

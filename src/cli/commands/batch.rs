@@ -21,7 +21,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use super::capture::{capture_one, Args, Settings, Target};
-use crate::batch::{
+use crate::cli::batch::{
     check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary,
     GaitSummary, Job, Status, SummaryRow,
 };

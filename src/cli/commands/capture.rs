@@ -12,10 +12,10 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::batch;
-use crate::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::capture::Capture;
-use crate::export::{write_all, ExportConfig, Format};
+use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::io::{self, InputConfig};
+use crate::output::export::{write_all, ExportConfig, Format};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
 use crate::pipeline::{self, PipelineConfig, Stage, DEFAULT_HEIGHT_M};
 use crate::rig::{self, Arms, RigConfig};
@@ -91,7 +91,7 @@ Examples:
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
-        .map_err(|e: crate::batch::BatchError| e.to_string())
+        .map_err(|e: crate::cli::batch::BatchError| e.to_string())
 }
 
 fn formats(names: &[String]) -> Result<Vec<Format>> {

@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::analysis::eval::{evaluate, table, Evaluation};
 use crate::capture::Capture;
-use crate::eval::{evaluate, table, Evaluation};
 
 /// Arguments of `gaitcap eval`.
 #[derive(Debug, clap::Args)]

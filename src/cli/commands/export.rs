@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::capture::Capture;
-use crate::export::{write_all, ExportConfig, Format, Units};
+use crate::output::export::{write_all, ExportConfig, Format, Units};
 use crate::output::Overwrite;
 use crate::rig::{self, Arms, RigConfig};
 

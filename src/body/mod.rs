@@ -5,6 +5,9 @@
 //! (widths seen from the side) are not in Drillis & Contini: they are approximate adult values, which is why the
 //! method re-estimates leg widths by Hough (Eq. 4 of the paper).
 
+pub mod angles;
+pub mod body2d;
+
 use serde::{Deserialize, Serialize};
 
 /// Heights above the floor and segment lengths, as fractions of stature.

@@ -3,12 +3,12 @@
 //!
 //! Segment lengths are Winter's proportions ([`crate::body::WINTER`]); leg widths start at the recalled adult
 //! sagittal depths and are replaced by the Hough estimates of Eq. 4. Angles follow `docs/conventions.md`
-//! ([`crate::angles`]), so forward kinematics here is the exact inverse of [`crate::angles::leg_angles`].
+//! ([`crate::body::angles`]), so forward kinematics here is the exact inverse of [`crate::body::angles::leg_angles`].
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::angles::{foot_direction, segment_direction};
+use crate::body::angles::{foot_direction, segment_direction};
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
@@ -226,7 +226,7 @@ impl SegmentOutline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::angles::leg_angles;
+    use crate::body::angles::leg_angles;
     use crate::body::WINTER;
 
     /// The back edges of a bent leg, trimmed by `inner_knee_cut`, meet at one corner.

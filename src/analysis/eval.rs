@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::angles::wrap_deg;
+use crate::body::angles::wrap_deg;
 use crate::capture::{Capture, FrameRecord, LegJoints, LegRecord, Px};
 
 /// RMS and mean absolute error of one quantity.

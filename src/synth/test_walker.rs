@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
+use crate::io::plane::Plane;
 use crate::io::{Sequence, SequenceInfo};
-use crate::plane::Plane;
 
 /// Scene settings.
 #[derive(Clone, Debug)]

@@ -1,0 +1,165 @@
+//! Capture assembly: the stages' results turned into the capture file's records.
+//!
+//! **In:** the [`Sequence`]'s size and rate, the [`GlobalMotion`], the [`GaitFit`], per-frame tracked poses
+//! ([`RigidFrame`]), contours ([`ContourFrame`]) and the final angles ([`FinalLeg`]). **Out:** a [`Capture`].
+//! The joints are the forward kinematics of the final angles (`body2d::leg_joints`), and the angles written are
+//! recomputed from those joints (`angles::leg_angles`), so file, joints and exports agree exactly.
+
+use glam::DVec2;
+
+use super::{
+    Capture, Contours, FrameRecord, LegContour, LegRecord, Legs, Source, Subject, CAPTURE_FORMAT,
+    CAPTURE_VERSION,
+};
+use crate::body::angles::leg_angles;
+use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
+use crate::contour::reestimate::FinalLeg;
+use crate::contour::{self, ContourFrame};
+use crate::global::{self, GlobalConfig, GlobalMotion};
+use crate::io::Sequence;
+use crate::model::fit::RigidFrame;
+use crate::model::GaitFit;
+use crate::pipeline::PipelineConfig;
+
+fn px(v: DVec2) -> [f64; 2] {
+    [v.x, v.y]
+}
+
+/// Warnings for walker-shaped motions that passed the same test as the captured walker but were not
+/// captured (a second person in view): the capture follows one walker, and the user should know which.
+fn other_walkers(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<String> {
+    let chosen = global.quality.candidates.iter().find(|c| c.chosen);
+    global
+        .quality
+        .candidates
+        .iter()
+        .filter(|c| {
+            !c.chosen
+                && c.status == global::CandidateStatus::Scored
+                && c.plausible_speed
+                && c.template_ncc >= cfg.min_template_ncc
+        })
+        .map(|c| {
+            format!(
+                "a second walker-shaped motion at {:.2} px/frame (shape-template correlation {:.2}) was not captured; \
+                 the capture follows the one at {:.2} px/frame (correlation {:.2})",
+                c.velocity_px_per_frame,
+                c.template_ncc,
+                chosen.map_or(global.velocity_px_per_frame, |w| w.velocity_px_per_frame),
+                chosen.map_or(f64::NAN, |w| w.template_ncc),
+            )
+        })
+        .collect()
+}
+
+/// Builds the capture file: final angles, joints by forward kinematics of those angles (so an export of
+/// them reprojects exactly onto these joints), contours, confidence, subject and gait parameters.
+#[allow(clippy::too_many_arguments)]
+pub fn assemble(
+    seq: &Sequence,
+    global: &GlobalMotion,
+    gait: &GaitFit,
+    frames: &[RigidFrame],
+    contours: &[ContourFrame],
+    finals: &[[FinalLeg; 2]],
+    cfg: &PipelineConfig,
+    period_frames: f64,
+) -> Capture {
+    let h = gait.track.height_px;
+    let dir = gait.track.direction;
+    let g = LegGeometry::new(&cfg.model.proportions, h);
+    let sep = cfg.model.proportions.hip_joint_separation() * h;
+    let per_frame = frames
+        .iter()
+        .zip(contours)
+        .zip(finals)
+        .map(|((f, c), [left, right])| {
+            let pelvis = DVec2::from_array(f.pelvis_px);
+            let (hip_l, hip_r) = hip_positions(pelvis, f.pelvis_rotation_deg, sep, dir);
+            let leg = |hip: DVec2, fl: &FinalLeg| {
+                let joints = leg_joints(hip, fl.hip_deg, fl.knee_deg, fl.ankle_deg, &g, dir);
+                let d = |p: [f64; 2]| DVec2::from_array(p);
+                // Angles recomputed from the joints, so file and joints agree exactly.
+                let a = leg_angles(
+                    d(joints.hip),
+                    d(joints.knee),
+                    d(joints.ankle),
+                    d(joints.toe),
+                    dir,
+                );
+                LegRecord {
+                    hip_deg: a.hip_deg,
+                    knee_deg: a.knee_deg,
+                    ankle_deg: a.ankle_deg,
+                    confidence: fl.confidence,
+                    joints_px: joints,
+                }
+            };
+            let lc = |l: &contour::LegContour| LegContour {
+                front: l.front.iter().map(|p| px(*p)).collect(),
+                back: l.back.iter().map(|p| px(*p)).collect(),
+            };
+            FrameRecord {
+                index: f.index,
+                pelvis_px: f.pelvis_px,
+                pelvis_rotation_deg: f.pelvis_rotation_deg,
+                legs: Legs {
+                    left: leg(hip_l, left),
+                    right: leg(hip_r, right),
+                },
+                contours: Contours {
+                    left_leg: lc(&c.left),
+                    right_leg: lc(&c.right),
+                    body: c.body.iter().map(|p| px(*p)).collect(),
+                },
+                visible: None,
+            }
+        })
+        .collect();
+    let fps = seq.info.fps;
+    let mpp = cfg.height_m / h;
+    let speed = global.velocity_px_per_frame.abs() * fps * mpp;
+    let period_s = period_frames / fps;
+    let mut warnings: Vec<String> = global.warnings.iter().map(ToString::to_string).collect();
+    warnings.extend(other_walkers(global, &cfg.global));
+    Capture {
+        format: CAPTURE_FORMAT.into(),
+        version: CAPTURE_VERSION,
+        source: Source {
+            frames: seq.info.frames,
+            fps,
+            width: seq.info.width as u32,
+            height: seq.info.height as u32,
+        },
+        subject: Subject {
+            direction: dir,
+            height_px: h,
+            height_m: cfg.height_m,
+            velocity_px_per_frame: global.velocity_px_per_frame,
+            gait_period_frames: period_frames,
+        },
+        per_frame,
+        heel_strikes: None,
+        extras: serde_json::json!({
+            "input": seq.info.source.display().to_string(),
+            "gait": {
+                "period_s": period_s,
+                "cadence_steps_per_min": 120.0 / period_s,
+                "stride_m": speed * period_s,
+                "step_m": 0.5 * speed * period_s,
+                "speed_m_per_s": speed,
+                "direction": if dir > 0 { "left to right" } else { "right to left" },
+            },
+            "leg_widths_px": gait.leg_widths_px,
+            "near_leg": gait.near_leg,
+            "model": {
+                "params": frames.first().map(|_| gait.rigid.params),
+                "score": gait.rigid.score,
+                "alternative_score": gait.rigid.alternative_score,
+                "prior_score": gait.rigid.prior_score,
+            },
+            "warnings": warnings,
+            "generator": format!("gaitcap {}", env!("CARGO_PKG_VERSION")),
+        }),
+    }
+}

@@ -1,0 +1,7 @@
+//! The capture: its file format, `capture.json` ([`format`], whose items are re-exported here), and its
+//! assembly from the stages' results ([`assemble`]).
+
+pub mod assemble;
+mod format;
+
+pub use format::*;

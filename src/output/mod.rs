@@ -1,0 +1,8 @@
+//! Writing results: files and folders written atomically, never overwriting without `--force` ([`atomic`], whose
+//! items are re-exported here), and the exports of a rigged capture in BVH, glTF, USD and the files beside them
+//! ([`export`]).
+
+mod atomic;
+pub mod export;
+
+pub use atomic::*;
