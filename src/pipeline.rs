@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::body::body2d::LegGeometry;
+use crate::body::PerLeg;
 use crate::capture::{assemble, Capture};
 use crate::contour::labelling::choose_near_leg;
 use crate::contour::reestimate::{combine, refit, FinalLeg};
@@ -233,10 +234,10 @@ impl Outputs {
         frames: &[RigidFrame],
         cfg: &PipelineConfig,
     ) -> Capture {
-        let finals: Vec<[FinalLeg; 2]> = frames
+        let finals: Vec<PerLeg<FinalLeg>> = frames
             .iter()
             .map(|f| {
-                [&f.left, &f.right].map(|l| FinalLeg {
+                f.legs.as_ref().map(|l| FinalLeg {
                     hip_deg: l.hip_deg,
                     knee_deg: l.knee_deg,
                     ankle_deg: l.ankle_deg,

@@ -8,6 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::process::{Command, Output};
 
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 
 /// Frames of each synthetic sequence: about 1.3 gait cycles, enough for the period search.
@@ -168,7 +169,10 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     );
     let a = read_capture(&cwd.join("out/a"));
     let b = read_capture(&cwd.join("out/b"));
-    assert_eq!((a.subject.direction, b.subject.direction), (1, -1));
+    assert_eq!(
+        (a.subject.direction, b.subject.direction),
+        (Direction::LeftToRight, Direction::RightToLeft)
+    );
     // Nothing of the failed sequence, no staging folder left behind.
     assert_eq!(
         entries(&cwd.join("out")),

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::files;
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 use gaitcap::exporters::{bvh, gltf};
 use gaitcap::output::export::{write_all, ExportConfig};
@@ -21,7 +22,7 @@ fn golden_dir() -> PathBuf {
 }
 
 fn fixture() -> Capture {
-    normative_capture(1, 60, &[20])
+    normative_capture(Direction::LeftToRight, 60, &[20])
 }
 
 #[test]

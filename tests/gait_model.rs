@@ -42,7 +42,10 @@ fn rigid_capture(gait: &GaitFit, truth: &Capture) -> Capture {
         .retain(|f| gait.frames.iter().any(|g| g.index == f.index));
     for f in &mut c.per_frame {
         let g = gait.frames.iter().find(|g| g.index == f.index).unwrap();
-        for (leg, pose) in [(&mut f.legs.left, &g.left), (&mut f.legs.right, &g.right)] {
+        for (leg, pose) in [
+            (&mut f.legs.left, &g.legs.left),
+            (&mut f.legs.right, &g.legs.right),
+        ] {
             leg.hip_deg = pose.hip_deg;
             leg.knee_deg = pose.knee_deg;
             leg.ankle_deg = pose.ankle_deg;

@@ -7,6 +7,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 
 fn clip() -> PathBuf {
@@ -38,7 +39,11 @@ fn stays_on_the_walker_in_real_outdoor_footage() {
         String::from_utf8_lossy(&run.stderr)
     );
     let c = Capture::read(&dir.join("capture.json")).unwrap();
-    assert_eq!(c.subject.direction, -1, "she walks right to left");
+    assert_eq!(
+        c.subject.direction,
+        Direction::RightToLeft,
+        "she walks right to left"
+    );
     let first = c.per_frame.first().unwrap().index;
     let last = c.per_frame.last().unwrap().index;
     // SOURCE.md: full body clear of the tree from about frame 60 to 195.

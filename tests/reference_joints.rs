@@ -16,6 +16,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 use gaitcap::exporters::{Camera, Motion, Skeleton};
 use gaitcap::output::export::{write_all, ExportConfig};
@@ -184,7 +185,7 @@ fn reference_json(capture: &Capture, source: &str) -> String {
 
 #[test]
 fn reference_joints_match_the_stored_file() {
-    let capture = normative_capture(1, 60, &[20]);
+    let capture = normative_capture(Direction::LeftToRight, 60, &[20]);
     let json = reference_json(
         &capture,
         "tests/golden/normative (normative_capture(1, 60, &[20]), RigConfig::default())",
@@ -199,7 +200,7 @@ fn reference_joints_match_the_stored_file() {
 /// second case for the tool checks, on the code paths a left-to-right walk does not take.
 #[test]
 fn right_to_left_exports_and_reference_match_the_stored_files() {
-    let capture = normative_capture(-1, 40, &[7, 30]);
+    let capture = normative_capture(Direction::RightToLeft, 40, &[7, 30]);
     let rig = rig::build(&capture, &RigConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     write_all(

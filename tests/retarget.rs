@@ -9,6 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
+use gaitcap::body::Direction;
 use gaitcap::exporters::bvh::{self, BvhOptions, BvhUnits};
 use gaitcap::exporters::gltf::{self, GltfOptions};
 use gaitcap::exporters::{Joint, Motion, Side, Skeleton};
@@ -606,7 +607,11 @@ fn sample_rigs_are_what_the_generator_makes() {
 // Retargeting.
 
 fn source() -> Rig {
-    rig::build(&normative_capture(1, 90, &[]), &RigConfig::default()).unwrap()
+    rig::build(
+        &normative_capture(Direction::LeftToRight, 90, &[]),
+        &RigConfig::default(),
+    )
+    .unwrap()
 }
 
 /// (file, preset auto-detection must pick, has a mesh)

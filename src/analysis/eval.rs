@@ -9,6 +9,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::body::angles::wrap_deg;
+use crate::body::Leg;
+use crate::body::PerLeg;
 use crate::capture::{Capture, FrameRecord, LegJoints, LegRecord, Px};
 
 /// RMS and mean absolute error of one quantity.
@@ -98,11 +100,11 @@ fn joint_list(j: &LegJoints) -> [Px; 5] {
     [j.hip, j.knee, j.ankle, j.heel, j.toe]
 }
 
-fn leg_pair(f: &FrameRecord, swap: bool) -> [&LegRecord; 2] {
+fn leg_pair(f: &FrameRecord, swap: bool) -> PerLeg<&LegRecord> {
     if swap {
-        [&f.legs.right, &f.legs.left]
+        f.legs.as_ref().swapped()
     } else {
-        [&f.legs.left, &f.legs.right]
+        f.legs.as_ref()
     }
 }
 
@@ -133,7 +135,8 @@ pub fn evaluate(capture: &Capture, truth: &Capture) -> Evaluation {
             .map(|(c, t)| {
                 let cl = leg_pair(c, swap);
                 let tl = leg_pair(t, false);
-                (0..2)
+                Leg::BOTH
+                    .into_iter()
                     .map(|k| {
                         wrap_deg(cl[k].hip_deg - tl[k].hip_deg).powi(2)
                             + wrap_deg(cl[k].knee_deg - tl[k].knee_deg).powi(2)
@@ -150,7 +153,7 @@ pub fn evaluate(capture: &Capture, truth: &Capture) -> Evaluation {
     for (c, t) in &scored {
         let cl = leg_pair(c, swap);
         let tl = leg_pair(t, false);
-        for k in 0..2 {
+        for k in Leg::BOTH {
             hip.push(wrap_deg(cl[k].hip_deg - tl[k].hip_deg));
             knee.push(wrap_deg(cl[k].knee_deg - tl[k].knee_deg));
             ankle.push(wrap_deg(cl[k].ankle_deg - tl[k].ankle_deg));
@@ -243,6 +246,7 @@ pub fn table(name: &str, e: &Evaluation) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::body::Direction;
     use crate::capture::{Source, Subject, CAPTURE_FORMAT, TRUTH_FORMAT};
 
     fn capture(format: &str, n: usize) -> Capture {
@@ -271,7 +275,7 @@ mod tests {
                 height: 100,
             },
             subject: Subject {
-                direction: 1,
+                direction: Direction::LeftToRight,
                 height_px: 80.0,
                 height_m: 1.75,
                 velocity_px_per_frame: 4.0,

@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::body::Leg;
 use crate::capture::{Capture, FrameRecord, LegRecord};
 
 /// The walker's side and the kind of event: the exporters' types, so events pass to the files unchanged.
@@ -25,10 +26,7 @@ pub struct Event {
 }
 
 fn leg(f: &FrameRecord, side: Side) -> &LegRecord {
-    match side {
-        Side::Left => &f.legs.left,
-        Side::Right => &f.legs.right,
-    }
+    &f.legs[Leg::from(side)]
 }
 
 /// Extrema of `signal` sampled at consecutive frames `first..`, at least `min_gap` frames apart.
@@ -69,7 +67,7 @@ fn extrema(first: usize, signal: &[f64], maxima: bool, min_gap: f64) -> Vec<f64>
 /// searched, and an event must be the extremum within 0.3 gait periods on either side (as far as the run
 /// goes) and at least two frames inside the run.
 pub fn detect(capture: &Capture) -> Vec<Event> {
-    let dir = f64::from(capture.subject.direction.signum());
+    let dir = capture.subject.direction.sign();
     let period = capture.subject.gait_period_frames.max(4.0);
     let mut events = Vec::new();
     let frames = &capture.per_frame;
@@ -113,6 +111,7 @@ pub fn detect(capture: &Capture) -> Vec<Event> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::body::Direction;
     use crate::capture::{Source, Subject, CAPTURE_FORMAT};
 
     #[test]
@@ -146,7 +145,7 @@ mod tests {
                 height: 480,
             },
             subject: Subject {
-                direction: 1,
+                direction: Direction::LeftToRight,
                 height_px: 300.0,
                 height_m: 1.75,
                 velocity_px_per_frame: 5.0,

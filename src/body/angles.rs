@@ -8,6 +8,8 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use crate::body::Direction;
+
 /// Hip, knee and ankle angles of one leg, in degrees.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LegAngles {
@@ -21,16 +23,16 @@ pub struct LegAngles {
 
 /// Angle in degrees of the segment `from -> to` from the downward vertical, positive when `to` is forward of
 /// `from` (`direction` = +1 when forward is +x, -1 when forward is -x).
-pub fn segment_angle_deg(from: DVec2, to: DVec2, direction: i8) -> f64 {
+pub fn segment_angle_deg(from: DVec2, to: DVec2, direction: Direction) -> f64 {
     let d = to - from;
-    let forward = f64::from(direction.signum()) * d.x;
+    let forward = direction.sign() * d.x;
     forward.atan2(d.y).to_degrees()
 }
 
 /// Elevation in degrees of `from -> to` above the forward horizontal (image y points down, so up is -y).
-fn elevation_deg(from: DVec2, to: DVec2, direction: i8) -> f64 {
+fn elevation_deg(from: DVec2, to: DVec2, direction: Direction) -> f64 {
     let d = to - from;
-    let forward = f64::from(direction.signum()) * d.x;
+    let forward = direction.sign() * d.x;
     (-d.y).atan2(forward).to_degrees()
 }
 
@@ -40,7 +42,13 @@ pub fn wrap_deg(a: f64) -> f64 {
 }
 
 /// The three sagittal angles of a leg from its hip, knee, ankle and toe-tip image positions.
-pub fn leg_angles(hip: DVec2, knee: DVec2, ankle: DVec2, toe: DVec2, direction: i8) -> LegAngles {
+pub fn leg_angles(
+    hip: DVec2,
+    knee: DVec2,
+    ankle: DVec2,
+    toe: DVec2,
+    direction: Direction,
+) -> LegAngles {
     let thigh = segment_angle_deg(hip, knee, direction);
     let shank = segment_angle_deg(knee, ankle, direction);
     // The forward perpendicular to the shank is the shank's downward direction turned 90 degrees forward-up,
@@ -55,26 +63,23 @@ pub fn leg_angles(hip: DVec2, knee: DVec2, ankle: DVec2, toe: DVec2, direction: 
 
 /// Unit vector (image coordinates) of a segment whose angle from the downward vertical is `angle_deg`,
 /// positive forward: the inverse of [`segment_angle_deg`].
-pub fn segment_direction(angle_deg: f64, direction: i8) -> DVec2 {
+pub fn segment_direction(angle_deg: f64, direction: Direction) -> DVec2 {
     let a = angle_deg.to_radians();
-    DVec2::new(f64::from(direction.signum()) * a.sin(), a.cos())
+    DVec2::new(direction.sign() * a.sin(), a.cos())
 }
 
 /// Unit vector (image coordinates) of the foot (ankle -> toe tip) for a shank angle and a dorsiflexion angle,
 /// the inverse of the ankle formula in [`leg_angles`].
-pub fn foot_direction(shank_deg: f64, ankle_deg: f64, direction: i8) -> DVec2 {
+pub fn foot_direction(shank_deg: f64, ankle_deg: f64, direction: Direction) -> DVec2 {
     let elevation = (shank_deg + ankle_deg).to_radians();
-    DVec2::new(
-        f64::from(direction.signum()) * elevation.cos(),
-        -elevation.sin(),
-    )
+    DVec2::new(direction.sign() * elevation.cos(), -elevation.sin())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn build(thigh: f64, knee: f64, ankle: f64, dir: i8) -> (DVec2, DVec2, DVec2, DVec2) {
+    fn build(thigh: f64, knee: f64, ankle: f64, dir: Direction) -> (DVec2, DVec2, DVec2, DVec2) {
         let hip = DVec2::new(100.0, 50.0);
         let k = hip + 40.0 * segment_direction(thigh, dir);
         let a = k + 40.0 * segment_direction(thigh - knee, dir);
@@ -84,8 +89,8 @@ mod tests {
 
     #[test]
     fn standing_straight_is_zero() {
-        let (h, k, a, t) = build(0.0, 0.0, 0.0, 1);
-        let g = leg_angles(h, k, a, t, 1);
+        let (h, k, a, t) = build(0.0, 0.0, 0.0, Direction::LeftToRight);
+        let g = leg_angles(h, k, a, t, Direction::LeftToRight);
         assert!(g.hip_deg.abs() < 1e-9 && g.knee_deg.abs() < 1e-9 && g.ankle_deg.abs() < 1e-9);
         // Foot points forward (+x) when the shank is vertical and the ankle is at 0.
         assert!(t.x > a.x && (t.y - a.y).abs() < 1e-9);
@@ -93,7 +98,7 @@ mod tests {
 
     #[test]
     fn angles_invert_their_construction_both_directions() {
-        for dir in [1, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             for &(th, kn, an) in &[(20.0, 5.0, -3.0), (-15.0, 40.0, 12.0), (25.0, 60.0, -20.0)] {
                 let (h, k, a, t) = build(th, kn, an, dir);
                 let g = leg_angles(h, k, a, t, dir);
@@ -108,7 +113,7 @@ mod tests {
     fn flexion_sign_follows_the_walking_direction() {
         // Knee forward of the hip for a left-to-right walker means larger x.
         let hip = DVec2::new(0.0, 0.0);
-        assert!(segment_angle_deg(hip, DVec2::new(10.0, 30.0), 1) > 0.0);
-        assert!(segment_angle_deg(hip, DVec2::new(10.0, 30.0), -1) < 0.0);
+        assert!(segment_angle_deg(hip, DVec2::new(10.0, 30.0), Direction::LeftToRight) > 0.0);
+        assert!(segment_angle_deg(hip, DVec2::new(10.0, 30.0), Direction::RightToLeft) < 0.0);
     }
 }

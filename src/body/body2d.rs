@@ -9,6 +9,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::body::angles::{foot_direction, segment_direction};
+use crate::body::Direction;
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
@@ -116,7 +117,7 @@ pub fn leg_joints(
     knee_deg: f64,
     ankle_deg: f64,
     g: &LegGeometry,
-    direction: i8,
+    direction: Direction,
 ) -> LegJoints {
     let knee = hip + g.thigh * segment_direction(hip_deg, direction);
     let shank_deg = hip_deg - knee_deg;
@@ -126,10 +127,7 @@ pub fn leg_joints(
     // The heel rotates with the foot: its direction is the toe direction turned by the fixed foot angle.
     let sole_deg = ankle_deg - g.ankle_offset_deg; // dorsiflexion of the sole itself
     let heel_elev = (shank_deg + sole_deg + 180.0 + g.heel_drop_deg).to_radians();
-    let heel_dir = DVec2::new(
-        f64::from(direction.signum()) * heel_elev.cos(),
-        -heel_elev.sin(),
-    );
+    let heel_dir = DVec2::new(direction.sign() * heel_elev.cos(), -heel_elev.sin());
     let heel = ankle + g.ankle_to_heel * heel_dir;
     let p = |v: DVec2| [v.x, v.y];
     LegJoints {
@@ -148,10 +146,10 @@ pub fn hip_positions(
     pelvis: DVec2,
     pelvis_rotation_deg: f64,
     separation_px: f64,
-    direction: i8,
+    direction: Direction,
 ) -> (DVec2, DVec2) {
     let shift = 0.5 * separation_px * pelvis_rotation_deg.to_radians().sin();
-    let forward = DVec2::new(f64::from(direction.signum()), 0.0);
+    let forward = DVec2::new(direction.sign(), 0.0);
     (pelvis - forward * shift, pelvis + forward * shift)
 }
 
@@ -161,7 +159,7 @@ pub fn leg_outline(
     j: &LegJoints,
     widths: &LegWidths,
     n: usize,
-    direction: i8,
+    direction: Direction,
 ) -> (Vec<DVec2>, Vec<DVec2>) {
     let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
     let (hip, knee, ankle) = (v(j.hip), v(j.knee), v(j.ankle));
@@ -190,7 +188,7 @@ pub fn outline_level(k: usize, n: usize) -> (bool, f64) {
 }
 
 /// Front and back outline points at fraction `u` along the segment `a -> b`, `w` wide.
-pub fn outline_point(a: DVec2, b: DVec2, u: f64, w: f64, direction: i8) -> (DVec2, DVec2) {
+pub fn outline_point(a: DVec2, b: DVec2, u: f64, w: f64, direction: Direction) -> (DVec2, DVec2) {
     SegmentOutline::new(a, b, direction).point(u, w)
 }
 
@@ -205,12 +203,12 @@ pub struct SegmentOutline {
 
 impl SegmentOutline {
     /// The segment from `a` to `b` of a walker going in `direction` (+1 left to right).
-    pub fn new(a: DVec2, b: DVec2, direction: i8) -> Self {
+    pub fn new(a: DVec2, b: DVec2, direction: Direction) -> Self {
         let d = b - a;
         let axis = d.normalize_or(DVec2::Y);
         // Perpendicular pointing forward: the axis turned towards the walking direction.
         let mut normal = DVec2::new(axis.y, -axis.x);
-        if normal.x * f64::from(direction.signum()) < 0.0 {
+        if normal.x * direction.sign() < 0.0 {
             normal = -normal;
         }
         Self { a, d, normal }
@@ -241,12 +239,23 @@ mod tests {
         assert_eq!(inner_knee_cut(&widths, &g, 0.0), [0.0, 0.0]);
         assert_eq!(inner_knee_cut(&widths, &g, -3.0), [0.0, 0.0]);
         for knee in [20.0, 45.0, 70.0] {
-            let j = leg_joints(DVec2::new(100.0, 50.0), 10.0, knee, 0.0, &g, 1);
+            let j = leg_joints(
+                DVec2::new(100.0, 50.0),
+                10.0,
+                knee,
+                0.0,
+                &g,
+                Direction::LeftToRight,
+            );
             let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
             let (hip, kn, ankle) = (v(j.hip), v(j.knee), v(j.ankle));
             let [ct, cs] = inner_knee_cut(&widths, &g, knee);
-            let thigh = SegmentOutline::new(hip, kn, 1).point(1.0 - ct, 30.0).1;
-            let shank = SegmentOutline::new(kn, ankle, 1).point(cs, 30.0).1;
+            let thigh = SegmentOutline::new(hip, kn, Direction::LeftToRight)
+                .point(1.0 - ct, 30.0)
+                .1;
+            let shank = SegmentOutline::new(kn, ankle, Direction::LeftToRight)
+                .point(cs, 30.0)
+                .1;
             assert!((thigh - shank).length() < 1e-9, "{knee}: {thigh} {shank}");
         }
     }
@@ -254,7 +263,7 @@ mod tests {
     #[test]
     fn forward_kinematics_inverts_the_angle_formulas() {
         let g = LegGeometry::new(&WINTER, 300.0);
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             for &(h, k, a) in &[(20.0, 5.0, -20.0), (-15.0, 40.0, -5.0), (0.0, 0.0, 0.0)] {
                 let j = leg_joints(DVec2::new(200.0, 150.0), h, k, a, &g, dir);
                 let v = |p: [f64; 2]| DVec2::new(p[0], p[1]);
@@ -271,7 +280,14 @@ mod tests {
         let h = 300.0;
         let g = LegGeometry::new(&WINTER, h);
         let hip = DVec2::new(100.0, 10.0);
-        let j = leg_joints(hip, 0.0, 0.0, g.ankle_offset_deg, &g, 1);
+        let j = leg_joints(
+            hip,
+            0.0,
+            0.0,
+            g.ankle_offset_deg,
+            &g,
+            Direction::LeftToRight,
+        );
         // Heel and toe both at the floor: ankle height below the ankle.
         let floor = hip.y + (WINTER.hip_height - WINTER.ankle_height) * h + WINTER.ankle_height * h;
         assert!((j.toe[1] - floor).abs() < 1e-6, "{j:?}");
@@ -284,13 +300,13 @@ mod tests {
     fn outline_is_as_wide_as_the_leg_and_front_is_forward() {
         let g = LegGeometry::new(&WINTER, 300.0);
         let widths = LegWidths::prior(&WINTER, 300.0);
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             let j = leg_joints(DVec2::new(100.0, 10.0), 0.0, 0.0, 0.0, &g, dir);
             let (f, b) = leg_outline(&j, &widths, 12, dir);
             assert_eq!(f.len(), 12);
             assert!(((f[0] - b[0]).length() - widths.hip).abs() < 1e-9);
             assert!(((f[11] - b[11]).length() - widths.ankle).abs() < 1e-9);
-            assert!((f[3].x - b[3].x) * f64::from(dir) > 0.0, "front is forward");
+            assert!((f[3].x - b[3].x) * dir.sign() > 0.0, "front is forward");
         }
     }
 }

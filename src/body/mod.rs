@@ -1,4 +1,7 @@
-//! Anthropometric body proportions (fractions of stature H).
+//! The walker's body: anthropometric proportions (fractions of stature H, here), the joint-angle definitions
+//! ([`angles`]), the 2-D leg geometry shared by the model, contours, capture, rig and synth ([`body2d`]), and the
+//! walking direction and legs ([`side`]).
+//!
 //!
 //! Source: Winter DA, *Biomechanics and Motor Control of Human Movement* (4th ed., 2009), Fig. 4.1, after
 //! Drillis & Contini (1966); copied in `src/model/data/anthropometry.csv` with provenance. The sagittal leg depths
@@ -7,6 +10,9 @@
 
 pub mod angles;
 pub mod body2d;
+pub mod side;
+
+pub use side::{Direction, Leg, PerLeg};
 
 use serde::{Deserialize, Serialize};
 

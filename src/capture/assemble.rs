@@ -13,6 +13,7 @@ use super::{
 };
 use crate::body::angles::leg_angles;
 use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
+use crate::body::PerLeg;
 use crate::contour::reestimate::FinalLeg;
 use crate::contour::{self, ContourFrame};
 use crate::global::{self, GlobalConfig, GlobalMotion};
@@ -61,7 +62,7 @@ pub fn assemble(
     gait: &GaitFit,
     frames: &[RigidFrame],
     contours: &[ContourFrame],
-    finals: &[[FinalLeg; 2]],
+    finals: &[PerLeg<FinalLeg>],
     cfg: &PipelineConfig,
     period_frames: f64,
 ) -> Capture {
@@ -73,7 +74,7 @@ pub fn assemble(
         .iter()
         .zip(contours)
         .zip(finals)
-        .map(|((f, c), [left, right])| {
+        .map(|((f, c), PerLeg { left, right })| {
             let pelvis = DVec2::from_array(f.pelvis_px);
             let (hip_l, hip_r) = hip_positions(pelvis, f.pelvis_rotation_deg, sep, dir);
             let leg = |hip: DVec2, fl: &FinalLeg| {
@@ -148,7 +149,7 @@ pub fn assemble(
                 "stride_m": speed * period_s,
                 "step_m": 0.5 * speed * period_s,
                 "speed_m_per_s": speed,
-                "direction": if dir > 0 { "left to right" } else { "right to left" },
+                "direction": dir.label(),
             },
             "leg_widths_px": gait.leg_widths_px,
             "near_leg": gait.near_leg,

@@ -10,6 +10,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::body::Direction;
+use crate::body::PerLeg;
+
 /// The `format` string of a capture file.
 pub const CAPTURE_FORMAT: &str = "gaitcap.capture";
 /// The `format` string of a ground-truth file.
@@ -37,7 +40,7 @@ pub struct Source {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Subject {
     /// +1 when walking towards +x (left to right on screen), -1 otherwise.
-    pub direction: i8,
+    pub direction: Direction,
     /// Standing height in pixels.
     pub height_px: f64,
     /// Standing height in metres (given by the user, default 1.75 m, or known for synthetic data).
@@ -79,13 +82,7 @@ pub struct LegRecord {
 }
 
 /// Both legs. Left and right are the walker's own (see `docs/conventions.md`, "Walking direction and sides").
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Legs {
-    /// The walker's left leg.
-    pub left: LegRecord,
-    /// The walker's right leg.
-    pub right: LegRecord,
-}
+pub type Legs = PerLeg<LegRecord>;
 
 /// Front and back outline of a leg, hip to ankle.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -126,13 +123,7 @@ pub struct FrameRecord {
 }
 
 /// Heel-strike frames (real-valued, sub-frame) per leg.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct HeelStrikes {
-    /// Left heel strikes, frames.
-    pub left: Vec<f64>,
-    /// Right heel strikes, frames.
-    pub right: Vec<f64>,
-}
+pub type HeelStrikes = PerLeg<Vec<f64>>;
 
 /// A whole capture (or ground truth).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -264,7 +255,7 @@ mod tests {
                 height: 48,
             },
             subject: Subject {
-                direction: 1,
+                direction: Direction::LeftToRight,
                 height_px: 40.0,
                 height_m: 1.75,
                 velocity_px_per_frame: 1.5,

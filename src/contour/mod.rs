@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
 use crate::body::angles::{segment_angle_deg, wrap_deg};
 use crate::body::body2d::{leg_outline, LegWidths};
+use crate::body::Direction;
 use crate::body::Proportions;
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
@@ -125,7 +126,7 @@ pub struct ContourInput<'a> {
     /// The near leg.
     pub near: Leg,
     /// Walking direction.
-    pub direction: i8,
+    pub direction: Direction,
     /// Height in pixels.
     pub height_px: f64,
     /// Body proportions.
@@ -158,13 +159,6 @@ fn body_outline(pelvis: DVec2, h: f64, p: &Proportions, n: usize) -> Vec<DVec2> 
         .collect()
 }
 
-fn leg_of(f: &RigidFrame, leg: Leg) -> &LegPose {
-    match leg {
-        Leg::Left => &f.left,
-        Leg::Right => &f.right,
-    }
-}
-
 /// Direction of the line best fitting `pts` (principal axis), oriented downwards in the image.
 fn principal_direction(pts: &[DVec2]) -> Option<DVec2> {
     if pts.len() < 2 {
@@ -195,8 +189,8 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         .frames
         .iter()
         .map(|f| {
-            let (lf, lb) = leg_outline(&f.left.joints, &input.widths, n, dir);
-            let (rf, rb) = leg_outline(&f.right.joints, &input.widths, n, dir);
+            let (lf, lb) = leg_outline(&f.legs.left.joints, &input.widths, n, dir);
+            let (rf, rb) = leg_outline(&f.legs.right.joints, &input.widths, n, dir);
             [lf, lb, rf, rb]
         })
         .collect();
@@ -253,7 +247,7 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             let f = &input.frames[k];
             let ev = &input.evidence[k];
             let measure = |leg: Leg, front: &[DVec2], back: &[DVec2]| {
-                measure_leg(input, ev, leg_of(f, leg), leg != input.near, front, back)
+                measure_leg(input, ev, &f.legs[leg], leg != input.near, front, back)
             };
             let c = &contours[k];
             ContourFrame {
@@ -360,7 +354,7 @@ fn adapt_frame(
     let mut legs: [Option<Vec<DVec2>>; 4] = Default::default();
     for (li, leg) in [Leg::Left, Leg::Right].iter().enumerate() {
         let far = *leg != input.near;
-        let phase = leg_of(f, *leg).phase;
+        let phase = f.legs[*leg].phase;
         for side in 0..2 {
             let ci = 2 * li + side;
             let pi = 2 * li + (1 - side);
@@ -508,7 +502,7 @@ mod tests {
             phase: 0.7,
             joints: LegJoints::default(),
         };
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             let tracked = foot_direction(pose.hip_deg - pose.knee_deg, pose.ankle_deg, dir);
             for shank in [-40.0, -25.0, -10.0, 0.0, 15.0, 170.0] {
                 let ankle = ankle_keeping_foot(&pose, shank);

@@ -11,6 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{ContourFrame, MeasuredLeg};
 use crate::body::angles::wrap_deg;
+use crate::body::Leg;
+use crate::body::PerLeg;
 use crate::model::fit::{coordinate_descent, FitConfig, GaitParams, Model, Param, RigidFrame};
 
 /// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below
@@ -50,15 +52,18 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
         .enumerate()
         .map(|(k, c)| {
             let f = model.pose(p, k);
-            [(&f.left, &c.left_measured), (&f.right, &c.right_measured)]
-                .iter()
-                .map(|(m, meas)| {
-                    let w = confidence(meas);
-                    w * (sq(wrap_deg(m.hip_deg - meas.hip_deg))
-                        + sq(wrap_deg(m.knee_deg - meas.knee_deg))
-                        + 0.5 * sq(wrap_deg(m.ankle_deg - meas.ankle_deg)))
-                })
-                .sum::<f64>()
+            [
+                (&f.legs.left, &c.left_measured),
+                (&f.legs.right, &c.right_measured),
+            ]
+            .iter()
+            .map(|(m, meas)| {
+                let w = confidence(meas);
+                w * (sq(wrap_deg(m.hip_deg - meas.hip_deg))
+                    + sq(wrap_deg(m.knee_deg - meas.knee_deg))
+                    + 0.5 * sq(wrap_deg(m.ankle_deg - meas.ankle_deg)))
+            })
+            .sum::<f64>()
         })
         .sum()
 }
@@ -96,12 +101,16 @@ pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) ->
 /// Final per-frame angles: measurement where trusted, the (re-fitted) model elsewhere, blended by
 /// confidence, then lightly smoothed over time within runs of consecutive frames (a 3-tap binomial filter,
 /// about the smoothing of the 6 Hz low-pass gait labs apply to marker data at 25 fps).
-pub fn combine(model_frames: &[RigidFrame], contours: &[ContourFrame]) -> Vec<[FinalLeg; 2]> {
-    let raw: Vec<[FinalLeg; 2]> = model_frames
+pub fn combine(model_frames: &[RigidFrame], contours: &[ContourFrame]) -> Vec<PerLeg<FinalLeg>> {
+    let raw: Vec<PerLeg<FinalLeg>> = model_frames
         .iter()
         .zip(contours)
         .map(|(f, c)| {
-            [(&f.left, &c.left_measured), (&f.right, &c.right_measured)].map(|(m, meas)| {
+            PerLeg::new(
+                (&f.legs.left, &c.left_measured),
+                (&f.legs.right, &c.right_measured),
+            )
+            .map(|(m, meas)| {
                 let w = confidence(meas);
                 FinalLeg {
                     hip_deg: m.hip_deg + w * wrap_deg(meas.hip_deg - m.hip_deg),
@@ -120,7 +129,7 @@ pub fn combine(model_frames: &[RigidFrame], contours: &[ContourFrame]) -> Vec<[F
             let next = (k + 1 < n && model_frames[k + 1].index == model_frames[k].index + 1)
                 .then(|| raw[k + 1]);
             let mut out = raw[k];
-            for leg in 0..2 {
+            for leg in Leg::BOTH {
                 let (a, b) = (prev.unwrap_or(raw[k])[leg], next.unwrap_or(raw[k])[leg]);
                 let c = raw[k][leg];
                 out[leg].hip_deg = 0.25 * a.hip_deg + 0.5 * c.hip_deg + 0.25 * b.hip_deg;

@@ -17,8 +17,9 @@ use crate::body::angles::segment_direction;
 use crate::body::body2d::{
     leg_joints, leg_outline, outline_level, LegGeometry, LegWidths, SegmentOutline,
 };
+use crate::body::Direction;
 use crate::model::evidence::FrameEvidence;
-use crate::model::fit::{Leg, LegPose, RigidFrame};
+use crate::model::fit::{Leg, RigidFrame};
 use crate::model::occlusion::Occlusion;
 
 /// Settings of the pose tracking.
@@ -200,21 +201,7 @@ pub struct TrackInput<'a> {
     /// The near leg.
     pub near: Leg,
     /// Walking direction.
-    pub direction: i8,
-}
-
-fn pose_mut(f: &mut RigidFrame, leg: Leg) -> &mut LegPose {
-    match leg {
-        Leg::Left => &mut f.left,
-        Leg::Right => &mut f.right,
-    }
-}
-
-fn pose(f: &RigidFrame, leg: Leg) -> &LegPose {
-    match leg {
-        Leg::Left => &f.left,
-        Leg::Right => &f.right,
-    }
+    pub direction: Direction,
 }
 
 /// Tracks both legs through the sequence; returns the frames with the tracked angles and joints.
@@ -239,7 +226,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
             .par_iter()
             .zip(input.evidence.par_iter())
             .map(|(f, ev)| {
-                let p = pose(f, leg);
+                let p = &f.legs[leg];
                 let hip = DVec2::from_array(p.joints.hip);
                 let vis: Vec<(f64, f64)> = (0..n)
                     .map(|i| {
@@ -287,7 +274,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
         let path = viterbi(&data, &states, [1.0, 0.25], cfg.smoothness, &breaks);
         for (k, f) in out.iter_mut().enumerate() {
             let [dh, dk] = states.state(path[k]);
-            let p = pose_mut(f, leg);
+            let p = &mut f.legs[leg];
             p.hip_deg += dh;
             p.knee_deg = (p.knee_deg + dk).max(0.0);
         }
@@ -300,7 +287,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
             .par_iter()
             .zip(input.evidence.par_iter())
             .map(|(f, ev)| {
-                let p = pose(f, leg);
+                let p = &f.legs[leg];
                 let hip = DVec2::from_array(p.joints.hip);
                 let norm = f64::from(ev.max.max(1e-6));
                 let w = if far { 0.5 } else { 1.0 };
@@ -335,7 +322,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
         let path = viterbi(&data, &ankles, [1.0, 0.0], cfg.smoothness, &breaks);
         for (k, f) in out.iter_mut().enumerate() {
             let da = ankles.state(path[k])[0];
-            let p = pose_mut(f, leg);
+            let p = &mut f.legs[leg];
             p.ankle_deg += da;
             let hip = DVec2::from_array(p.joints.hip);
             p.joints = leg_joints(
@@ -351,7 +338,7 @@ pub fn track(input: &TrackInput<'_>, cfg: &TrackConfig) -> Vec<RigidFrame> {
     };
     let (mut out, right) = rayon::join(|| track_leg(Leg::Left), || track_leg(Leg::Right));
     for (o, r) in out.iter_mut().zip(right) {
-        o.right = r.right;
+        o.legs.right = r.legs.right;
     }
     out
 }
@@ -391,15 +378,15 @@ pub fn hidden_evidence(
     evidence: &[FrameEvidence],
     widths: &LegWidths,
     near: Leg,
-    direction: i8,
+    direction: Direction,
     margin_px: f64,
 ) -> (f64, usize) {
     let n = 24;
     let (mut s, mut count) = (0.0, 0usize);
     for (f, ev) in frames.iter().zip(evidence) {
         let (near_pose, far_pose) = match near {
-            Leg::Right => (&f.right, &f.left),
-            Leg::Left => (&f.left, &f.right),
+            Leg::Right => (&f.legs.right, &f.legs.left),
+            Leg::Left => (&f.legs.left, &f.legs.right),
         };
         let (nf, nb) = leg_outline(&near_pose.joints, widths, n, direction);
         let poly: Vec<DVec2> = nf.iter().copied().chain(nb.iter().rev().copied()).collect();

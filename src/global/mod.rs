@@ -53,6 +53,7 @@ pub use shape::{
 };
 pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
 
+use crate::body::Direction;
 use crate::body::{Proportions, WINTER};
 use crate::capture::Px;
 use crate::io::plane::Plane;
@@ -356,7 +357,7 @@ pub struct GlobalMotion {
     /// Frames per second.
     pub fps: f64,
     /// +1 when walking towards +x (left to right), -1 otherwise.
-    pub direction: i8,
+    pub direction: Direction,
     /// Image velocity, px/frame, signed (+ towards +x).
     pub velocity_px_per_frame: f64,
     /// Stature in the image, px (top of head to floor).
@@ -1324,7 +1325,7 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     Ok(GlobalMotion {
         frames: n,
         fps,
-        direction: if u >= 0.0 { 1 } else { -1 },
+        direction: Direction::of_velocity(u),
         velocity_px_per_frame: u,
         height_px,
         floor_y_px: body_box.bottom,

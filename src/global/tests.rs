@@ -17,7 +17,7 @@ fn check(scene: &TestScene, g: &GlobalMotion) {
         g.velocity_px_per_frame,
         scene.velocity
     );
-    assert_eq!(f64::from(g.direction), scene.velocity.signum());
+    assert_eq!(g.direction.sign(), scene.velocity.signum());
     assert!(
         (g.gait.period_frames - scene.period).abs() < 0.5,
         "period {} vs {}",
@@ -53,7 +53,7 @@ fn plain_walker_left_to_right() {
     );
     let json = serde_json::to_string(&g).unwrap();
     let back: GlobalMotion = serde_json::from_str(&json).unwrap();
-    assert_eq!(back.direction, 1);
+    assert_eq!(back.direction, Direction::LeftToRight);
 }
 
 #[test]
@@ -68,7 +68,7 @@ fn cluttered_right_to_left_with_a_brighter_distractor() {
     };
     let g = run(&scene).unwrap();
     check(&scene, &g);
-    assert_eq!(g.direction, -1);
+    assert_eq!(g.direction, Direction::RightToLeft);
 }
 
 #[test]

@@ -27,6 +27,8 @@ use crate::body::body2d::{
     hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
     SegmentOutline,
 };
+use crate::body::Direction;
+use crate::body::PerLeg;
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
@@ -40,15 +42,7 @@ pub const VERTICAL_AMPLITUDE: f64 = 0.013;
 /// Phase of the body's lowest point after each heel strike, fraction of the cycle (docs/method.md 1.4: 2-5 %).
 pub const VERTICAL_LOW_PHASE: f64 = 0.04;
 
-/// Which leg is nearer the camera.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Leg {
-    /// The walker's left leg.
-    Left,
-    /// The walker's right leg.
-    Right,
-}
+pub use crate::body::Leg;
 
 /// Offset, amplitude scale and timing of one joint's curve: with `c(q)` the curve at `q = phase - shift`,
 /// `angle = mean + offset + scale (c(q) - mean) + scale (swing_scale - 1) w(q) (c(q) - min)`, where `w` is
@@ -171,7 +165,7 @@ impl GaitParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     /// +1 walking towards +x, -1 otherwise.
-    pub direction: i8,
+    pub direction: Direction,
     /// Standing height, pixels.
     pub height_px: f64,
     /// Frames where the walker is fully in view, ascending.
@@ -208,10 +202,9 @@ pub struct RigidFrame {
     pub pelvis_px: [f64; 2],
     /// Pelvic axial rotation (Eq. 2), degrees, right hip forward positive.
     pub pelvis_rotation_deg: f64,
-    /// Left leg.
-    pub left: LegPose,
-    /// Right leg.
-    pub right: LegPose,
+    /// Both legs (written as `left` and `right` beside the other fields).
+    #[serde(flatten)]
+    pub legs: PerLeg<LegPose>,
 }
 
 /// Settings of the fit.
@@ -300,11 +293,7 @@ impl<'a> Model<'a> {
 
     /// The near leg (`docs/conventions.md`: the right leg for a left-to-right walker).
     pub fn near_leg(&self) -> Leg {
-        if self.track.direction >= 0 {
-            Leg::Right
-        } else {
-            Leg::Left
-        }
+        self.track.direction.near_leg()
     }
 
     fn angle(&self, adj: &JointAdjust, curve: &super::hermite::PeriodicSpline, phase: f64) -> f64 {
@@ -353,8 +342,10 @@ impl<'a> Model<'a> {
             index: self.track.frames[k],
             pelvis_px: [pelvis.x, pelvis.y],
             pelvis_rotation_deg: rotation,
-            right: leg(hip_r, phase_r),
-            left: leg(hip_l, (phase_r + 0.5).rem_euclid(1.0)),
+            legs: PerLeg {
+                right: leg(hip_r, phase_r),
+                left: leg(hip_l, (phase_r + 0.5).rem_euclid(1.0)),
+            },
         }
     }
 
@@ -412,7 +403,7 @@ impl<'a> Model<'a> {
         let f = self.pose(params, k);
         let mut s = 0.0;
         let mut w = 0.0;
-        for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
+        for (leg, pose) in [(Leg::Left, &f.legs.left), (Leg::Right, &f.legs.right)] {
             let far = leg != near;
             // The outline of `leg_outline`, point by point (no allocation per pose scored).
             let j = &pose.joints;
@@ -471,9 +462,9 @@ impl Model<'_> {
         for (k, ev) in evidence.iter().enumerate().take(self.track.frames.len()) {
             let f = self.pose(params, k);
             let pose = if near == Leg::Right {
-                &f.left
+                &f.legs.left
             } else {
-                &f.right
+                &f.legs.right
             };
             let (front, back) = leg_outline(&pose.joints, &self.widths, n, self.track.direction);
             for (side, pts) in [(true, &front), (false, &back)] {
@@ -696,7 +687,7 @@ mod tests {
     fn track() -> Track {
         let frames: Vec<usize> = (0..30).collect();
         Track {
-            direction: 1,
+            direction: Direction::LeftToRight,
             height_px: 200.0,
             pelvis_px: frames
                 .iter()
@@ -716,8 +707,9 @@ mod tests {
             .map(|k| {
                 let f = model.pose(params, k);
                 let mut plane = Plane::new(w, h);
-                for pose in [&f.left, &f.right] {
-                    let (front, back) = leg_outline(&pose.joints, &model.widths, 60, 1);
+                for pose in [&f.legs.left, &f.legs.right] {
+                    let (front, back) =
+                        leg_outline(&pose.joints, &model.widths, 60, Direction::LeftToRight);
                     let (heel, toe) = (
                         DVec2::from_array(pose.joints.heel),
                         DVec2::from_array(pose.joints.toe),
@@ -776,16 +768,16 @@ mod tests {
             for k in 2..model.track.frames.len() {
                 let (a, b) = (model.pose(&late, k), model.pose(&plain, k - 2));
                 assert!(
-                    (a.right.knee_deg - b.right.knee_deg).abs() < 1e-9,
+                    (a.legs.right.knee_deg - b.legs.right.knee_deg).abs() < 1e-9,
                     "frame {k}"
                 );
                 assert!(
-                    (a.left.knee_deg - b.left.knee_deg).abs() < 1e-9,
+                    (a.legs.left.knee_deg - b.legs.left.knee_deg).abs() < 1e-9,
                     "frame {k}"
                 );
                 let same = model.pose(&plain, k);
-                assert!((a.right.hip_deg - same.right.hip_deg).abs() < 1e-12);
-                assert!((a.right.ankle_deg - same.right.ankle_deg).abs() < 1e-12);
+                assert!((a.legs.right.hip_deg - same.legs.right.hip_deg).abs() < 1e-12);
+                assert!((a.legs.right.ankle_deg - same.legs.right.ankle_deg).abs() < 1e-12);
             }
         });
     }
@@ -824,7 +816,7 @@ mod tests {
             let mut peak_gain: f64 = 0.0;
             for k in 0..model.track.frames.len() {
                 let (a, b) = (model.pose(&plain, k), model.pose(&big, k));
-                for (pa, pb) in [(&a.right, &b.right), (&a.left, &b.left)] {
+                for (pa, pb) in [(&a.legs.right, &b.legs.right), (&a.legs.left, &b.legs.left)] {
                     let d = pb.knee_deg - pa.knee_deg;
                     if pa.phase < 0.4 {
                         assert_eq!(d, 0.0, "stance at phase {}", pa.phase);
@@ -856,8 +848,8 @@ mod tests {
                 let sq: f64 = (0..n)
                     .map(|k| {
                         let (a, b) = (model.pose(p, k), model.pose(&truth, k));
-                        (a.right.knee_deg - b.right.knee_deg).powi(2)
-                            + (a.left.knee_deg - b.left.knee_deg).powi(2)
+                        (a.legs.right.knee_deg - b.legs.right.knee_deg).powi(2)
+                            + (a.legs.left.knee_deg - b.legs.left.knee_deg).powi(2)
                     })
                     .sum();
                 (sq / (2 * n) as f64).sqrt()

@@ -201,8 +201,8 @@ fn hough_widths(
             let f = model.pose(params, k);
             let ev = &raw[k];
             let o = DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64);
-            let knees = [f.left.joints.knee, f.right.joints.knee];
-            [(Leg::Left, f.left), (Leg::Right, f.right)]
+            let knees = [f.legs.left.joints.knee, f.legs.right.joints.knee];
+            [(Leg::Left, f.legs.left), (Leg::Right, f.legs.right)]
                 .into_iter()
                 .filter(move |(leg, pose)| {
                     // The far leg only where the occlusion model says it is (almost) wholly visible.
@@ -447,7 +447,7 @@ pub fn estimate_with_evidence(
     let keep: Vec<bool> = posed
         .iter()
         .map(|f| {
-            let legs_in = [&f.left, &f.right].iter().all(|l| {
+            let legs_in = [&f.legs.left, &f.legs.right].iter().all(|l| {
                 let j = &l.joints;
                 [j.hip, j.knee, j.ankle, j.heel, j.toe]
                     .into_iter()

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::normative::NormativeCurves;
 use crate::body::body2d::{leg_joints, leg_outline, LegGeometry, LegWidths};
+use crate::body::Direction;
 use crate::body::Proportions;
 
 /// Settings of the occlusion model.
@@ -126,9 +127,9 @@ impl Occlusion {
                 curves.knee.mean.sample(phase),
                 curves.ankle.mean.sample(phase) + g.ankle_offset_deg,
                 &g,
-                1,
+                Direction::LeftToRight,
             );
-            leg_outline(&j, &widths, n, 1)
+            leg_outline(&j, &widths, n, Direction::LeftToRight)
         };
         let mut front = vec![0.0; cfg.phases * n];
         let mut back = vec![0.0; cfg.phases * n];

@@ -388,11 +388,12 @@ fn contour_svg(capture: &Capture, f: &crate::capture::FrameRecord) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::body::Direction;
     use crate::rig::{build, fixture::normative_capture, RigConfig};
 
     #[test]
     fn contour_points_reproject_onto_the_capture_contours() {
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             let mut cap = normative_capture(dir, 5, &[]);
             for f in &mut cap.per_frame {
                 let j = f.legs.left.joints_px;

@@ -20,6 +20,8 @@ use plotters::prelude::*;
 use thiserror::Error;
 
 use crate::analysis::events::{self, EventKind, Side};
+use crate::body::Direction;
+use crate::body::Leg;
 use crate::capture::{Capture, FrameRecord, LegRecord};
 use crate::io::plane::Plane;
 use crate::io::{FrameStream, InputConfig, IoError};
@@ -191,10 +193,7 @@ impl Angle {
 }
 
 fn leg(f: &FrameRecord, side: Side) -> &LegRecord {
-    match side {
-        Side::Left => &f.legs.left,
-        Side::Right => &f.legs.right,
-    }
+    &f.legs[Leg::from(side)]
 }
 
 fn side_name(side: Side) -> &'static str {
@@ -951,7 +950,7 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
     let s = &capture.subject;
     let dir = gait["direction"].as_str().map_or_else(
         || {
-            if s.direction >= 0 {
+            if s.direction == Direction::LeftToRight {
                 "left to right".to_string()
             } else {
                 "right to left".to_string()
@@ -1173,7 +1172,7 @@ mod tests {
 
     #[test]
     fn forward_kinematic_capture_reprojects_exactly_and_has_cycles() {
-        let cap = normative_capture(1, 80, &[]);
+        let cap = normative_capture(Direction::LeftToRight, 80, &[]);
         let errs = reprojection(&cap).unwrap();
         assert_eq!(errs.len(), 9);
         assert!(errs.iter().all(|e| e.max_px < 0.02), "{errs:?}");

@@ -9,6 +9,7 @@ use glam::DVec2;
 use thiserror::Error;
 
 use super::draw::{disc, line, polyline, text, Rgb};
+use crate::body::Direction;
 use crate::capture::{Capture, FrameRecord, LegRecord, Px};
 use crate::io::plane::Plane;
 
@@ -55,7 +56,7 @@ pub fn draw_frame(frame: &mut Plane<Rgb>, capture: &Capture, rec: &FrameRecord) 
         polyline(frame, &to(&leg.back), false, 1.5 * scale, colour);
     }
     // Far leg first, so the near leg's skeleton is drawn on top, as in the image.
-    let near_right = capture.subject.direction >= 0;
+    let near_right = capture.subject.direction == Direction::LeftToRight;
     let (far, near) = if near_right {
         ((&rec.legs.left, LEFT), (&rec.legs.right, RIGHT))
     } else {
@@ -224,7 +225,7 @@ mod tests {
 
     #[test]
     fn overlay_draws_the_skeleton_where_the_joints_are() {
-        let cap = normative_capture(1, 3, &[]);
+        let cap = normative_capture(Direction::LeftToRight, 3, &[]);
         let rec = &cap.per_frame[1];
         let mut img = Plane::filled(720, 576, [0u8; 3]);
         draw_frame(&mut img, &cap, rec);

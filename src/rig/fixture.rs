@@ -4,6 +4,7 @@ use glam::DVec2;
 
 use crate::body::angles::leg_angles;
 use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
+use crate::body::Direction;
 use crate::body::WINTER;
 use crate::capture::{Capture, FrameRecord, LegRecord, Source, Subject, CAPTURE_FORMAT};
 use crate::model::normative::NormativeCurves;
@@ -11,9 +12,9 @@ use crate::model::normative::NormativeCurves;
 /// A capture whose 2-D joints are the forward kinematics of the normative mean angles, made exactly as the
 /// capture stage makes its joints: a walker 300 px tall in a 720 x 576 frame, moving at 6 px/frame with a
 /// 27-frame gait period, frames `skip` left out. A fixture for tests and golden files, not a measurement.
-pub fn normative_capture(direction: i8, frames: usize, skip: &[usize]) -> Capture {
+pub fn normative_capture(direction: Direction, frames: usize, skip: &[usize]) -> Capture {
     let curves = NormativeCurves::embedded();
-    let (height_px, period, v) = (300.0, 27.0, 6.0 * f64::from(direction));
+    let (height_px, period, v) = (300.0, 27.0, 6.0 * direction.sign());
     let g = LegGeometry::new(&WINTER, height_px);
     let sep = WINTER.hip_joint_separation() * height_px;
     let per_frame = (0..frames)

@@ -21,6 +21,7 @@ use thiserror::Error;
 
 use crate::analysis::events::{self, EventKind, Side};
 use crate::body::body2d::LegGeometry;
+use crate::body::PerLeg;
 use crate::body::Proportions;
 use crate::capture::{Capture, FrameRecord, LegRecord};
 use crate::exporters::{Camera, GaitEvent, Joint, Motion, Pose, Projection, Skeleton};
@@ -211,11 +212,6 @@ const ARM_SWING_PER_THIGH: f64 = 0.75;
 const ELBOW_MEAN_DEG: f64 = 20.0;
 const ELBOW_SWING_PER_THIGH: f64 = 0.4;
 
-/// The source frame's legs as (left, right).
-fn legs(f: &FrameRecord) -> [&LegRecord; 2] {
-    [&f.legs.left, &f.legs.right]
-}
-
 /// Builds the rig of a capture.
 ///
 /// # Errors
@@ -234,7 +230,7 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
     }
     let p = &cfg.proportions;
     let mpp = s.height_m / s.height_px;
-    let dir = f64::from(s.direction.signum());
+    let dir = s.direction.sign();
     let skeleton = skeleton(p, s.height_m)?;
     let rest_ankle = LegGeometry::new(p, 1.0).ankle_offset_deg;
 
@@ -244,9 +240,9 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
         .per_frame
         .iter()
         .map(|f| {
-            legs(f)
+            f.legs
                 .iter()
-                .flat_map(|l| [l.joints_px.heel[1], l.joints_px.toe[1]])
+                .flat_map(|(_, l)| [l.joints_px.heel[1], l.joints_px.toe[1]])
                 .fold(f64::MIN, f64::max)
         })
         .collect();
@@ -267,14 +263,14 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
     let mut root_curve = Vec::with_capacity(frames.len());
     let hip_mean: f64 = frames
         .iter()
-        .flat_map(|f| legs(f).map(|l| l.hip_deg))
+        .flat_map(|f| [f.legs.left.hip_deg, f.legs.right.hip_deg])
         .sum::<f64>()
         / (2 * frames.len()) as f64;
     for f in &frames {
         let pelvis = Quat::from_rotation_y(f.pelvis_rotation_deg.to_radians() as f32);
         let mut r = vec![Quat::IDENTITY; n];
         r[joints::PELVIS] = pelvis;
-        let [left, right] = legs(f);
+        let PerLeg { left, right } = f.legs.as_ref();
         let mut c = vec![0.0f32; n];
         let leg_conf = 0.5 * (left.confidence + right.confidence);
         c[joints::PELVIS] = leg_conf as f32;

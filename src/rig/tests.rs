@@ -1,6 +1,7 @@
 //! Rig tests: the exported skeleton, seen through the exported camera, lands on the capture's 2-D joints.
 
 use super::*;
+use crate::body::Direction;
 
 use super::fixture::normative_capture as fk_capture;
 
@@ -10,7 +11,7 @@ fn px(v: glam::Vec2) -> [f64; 2] {
 
 #[test]
 fn joints_reproject_onto_the_capture_in_both_directions() {
-    for dir in [1i8, -1] {
+    for dir in [Direction::LeftToRight, Direction::RightToLeft] {
         let cap = fk_capture(dir, 40, &[7, 8]);
         let rig = build(&cap, &RigConfig::default()).unwrap();
         assert_eq!(rig.motion.frame_indices.len(), 38);
@@ -50,7 +51,7 @@ fn joints_reproject_onto_the_capture_in_both_directions() {
 
 #[test]
 fn walker_moves_along_plus_x_with_the_right_leg_on_plus_z() {
-    for dir in [1i8, -1] {
+    for dir in [Direction::LeftToRight, Direction::RightToLeft] {
         let cap = fk_capture(dir, 30, &[]);
         let rig = build(&cap, &RigConfig::default()).unwrap();
         let first = rig.skeleton.world_positions(&rig.motion, 0);
@@ -73,7 +74,7 @@ fn walker_moves_along_plus_x_with_the_right_leg_on_plus_z() {
 
 #[test]
 fn in_place_keeps_the_root_curve_and_arms_swing_is_marked() {
-    let cap = fk_capture(1, 30, &[]);
+    let cap = fk_capture(Direction::LeftToRight, 30, &[]);
     let full = build(&cap, &RigConfig::default()).unwrap();
     let cfg = RigConfig {
         in_place: true,
@@ -96,7 +97,7 @@ fn in_place_keeps_the_root_curve_and_arms_swing_is_marked() {
 
 #[test]
 fn events_and_confidence_are_carried() {
-    let cap = fk_capture(1, 80, &[]);
+    let cap = fk_capture(Direction::LeftToRight, 80, &[]);
     let rig = build(&cap, &RigConfig::default()).unwrap();
     let hs = rig
         .motion
@@ -111,7 +112,7 @@ fn events_and_confidence_are_carried() {
 
 #[test]
 fn loop_is_one_seamless_cycle() {
-    let cap = fk_capture(1, 90, &[]);
+    let cap = fk_capture(Direction::LeftToRight, 90, &[]);
     let rig = build(
         &cap,
         &RigConfig {
@@ -141,7 +142,7 @@ fn loop_is_one_seamless_cycle() {
     );
     assert!(
         build(
-            &fk_capture(1, 20, &[]),
+            &fk_capture(Direction::LeftToRight, 20, &[]),
             &RigConfig {
                 loop_cycle: true,
                 ..RigConfig::default()

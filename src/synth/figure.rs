@@ -6,6 +6,7 @@ use glam::DVec2;
 use super::raster::{capsule, ellipse, Canvas, Rgb};
 use super::rng::{fractal_noise, value_noise};
 use super::walker::{LegPose, LegWidths, Palette, Person, Pose, LEFT, RIGHT};
+use crate::body::Direction;
 use crate::body::WINTER;
 
 /// Brightness of the far-side limbs relative to the near side: they are in the body's shadow and further from
@@ -231,9 +232,19 @@ fn leg_outline(l: &LegPose, w: &LegWidths, px: f64, dir: f64) -> (Vec<DVec2>, Ve
 
 /// Builds the figure of `person` in `pose` (pixels per H = `px`) walking towards `direction`; `near` is the
 /// leg index nearer the camera. `key` seeds the texture noise.
-pub(crate) fn build(person: &Person, pose: &Pose, px: f64, direction: i8, key: u64) -> Figure {
-    let dir = f64::from(direction);
-    let near = if direction > 0 { RIGHT } else { LEFT };
+pub(crate) fn build(
+    person: &Person,
+    pose: &Pose,
+    px: f64,
+    direction: Direction,
+    key: u64,
+) -> Figure {
+    let dir = direction.sign();
+    let near = if direction == Direction::LeftToRight {
+        RIGHT
+    } else {
+        LEFT
+    };
     let far = 1 - near;
     let pal = person.palette;
     let w = person.widths;

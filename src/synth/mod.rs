@@ -35,6 +35,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::body::angles::leg_angles;
+use crate::body::Direction;
 use crate::capture::{
     Capture, Contours, FrameRecord, HeelStrikes, LegContour, LegJoints, LegRecord, Legs, Source,
     Subject, CAPTURE_VERSION, TRUTH_FORMAT,
@@ -70,11 +71,11 @@ pub enum WalkDirection {
 }
 
 impl WalkDirection {
-    /// +1 for [`WalkDirection::Ltr`], -1 for [`WalkDirection::Rtl`].
-    pub fn sign(self) -> i8 {
+    /// The walking direction: [`Direction::LeftToRight`] for [`WalkDirection::Ltr`].
+    pub fn direction(self) -> Direction {
         match self {
-            Self::Ltr => 1,
-            Self::Rtl => -1,
+            Self::Ltr => Direction::LeftToRight,
+            Self::Rtl => Direction::RightToLeft,
         }
     }
 }
@@ -251,7 +252,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let (w, h) = (config.width as usize, config.height as usize);
     let (wf, hf) = (f64::from(config.width), f64::from(config.height));
     let n = config.frames;
-    let direction = config.direction.sign();
+    let direction = config.direction.direction();
     let style = match config.trousers {
         Trousers::Normal => LegStyle::Normal,
         Trousers::Wide => LegStyle::Wide,
@@ -276,11 +277,11 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let in_view = (wf - EXTENT_H * scale) / speed_px;
     let slack = (0.5 * (n as f64 - in_view)).clamp(0.0, 0.05 * n as f64);
     let t_centre = 0.5 * (n as f64 - 1.0) + rng.sym(slack);
-    let place_at = |traj: walker::Trajectory, tc: f64, ground: f64, dir: i8, s: f64| {
+    let place_at = |traj: walker::Trajectory, tc: f64, ground: f64, dir: Direction, s: f64| {
         let (x_c, _) = traj.at(tc);
         let (x_0, _) = traj.at(0.0);
         Placement {
-            x_at_0: 0.5 * wf - f64::from(dir) * (x_c - x_0) * s,
+            x_at_0: 0.5 * wf - dir.sign() * (x_c - x_0) * s,
             trajectory: traj,
             ground_y: ground,
             direction: dir,
@@ -411,7 +412,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
         extras["distractor"] = serde_json::json!({
             "height_px": d.place.scale,
             "direction": d.place.direction,
-            "velocity_px_per_frame": f64::from(d.place.direction) * d.place.trajectory.mean_speed() * d.place.scale,
+            "velocity_px_per_frame": d.place.direction.sign() * d.place.trajectory.mean_speed() * d.place.scale,
             "ground_y_px": d.place.ground_y,
         });
     }
@@ -428,7 +429,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             direction,
             height_px: scale,
             height_m: p.height_m,
-            velocity_px_per_frame: f64::from(direction) * speed_px,
+            velocity_px_per_frame: direction.sign() * speed_px,
             gait_period_frames: p.period_frames,
         },
         per_frame,
@@ -455,7 +456,7 @@ fn frame_record(
     index: usize,
     pose: &walker::Pose,
     fig: &figure::Figure,
-    direction: i8,
+    direction: Direction,
     scale: f64,
     width: f64,
     height: f64,

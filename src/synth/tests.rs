@@ -367,7 +367,7 @@ fn right_to_left_is_mirrored_with_the_left_leg_near() {
     })
     .unwrap();
     let t = &out.truth;
-    assert_eq!(t.subject.direction, -1);
+    assert_eq!(t.subject.direction, Direction::RightToLeft);
     assert!(t.subject.velocity_px_per_frame < 0.0);
     let first = &t.per_frame[0];
     let last = &t.per_frame[t.per_frame.len() - 1];

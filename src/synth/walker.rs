@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use super::rng::Rng;
 use crate::body::angles::{foot_direction, segment_direction};
+use crate::body::Direction;
 use crate::body::WINTER;
 use crate::model::hermite::PeriodicSpline;
 use crate::model::normative::NormativeCurves;
@@ -494,11 +495,11 @@ impl Person {
         &self,
         t: f64,
         pelvis: DVec2,
-        direction: i8,
+        direction: Direction,
         scale: f64,
         drift: bool,
     ) -> Pose {
-        let dir = f64::from(direction.signum());
+        let dir = direction.sign();
         let rot = self.pelvis_rotation_deg(t);
         let shift = 0.5 * WINTER.hip_width * rot.to_radians().sin() * scale;
         let hips = [
@@ -569,7 +570,15 @@ impl Person {
         let n = (span * TRAJECTORY_STEPS_PER_FRAME).ceil().max(2.0) as usize;
         let dt = span / n as f64;
         let poses: Vec<Pose> = (0..=n)
-            .map(|i| self.pose(t0 + dt * i as f64, DVec2::ZERO, 1, 1.0, drift))
+            .map(|i| {
+                self.pose(
+                    t0 + dt * i as f64,
+                    DVec2::ZERO,
+                    Direction::LeftToRight,
+                    1.0,
+                    drift,
+                )
+            })
             .collect();
         let mut out = Vec::with_capacity(n + 1);
         let mut pos = 0.0;
@@ -777,7 +786,7 @@ pub(crate) struct Placement {
     pub(crate) x_at_0: f64,
     /// Ground line (pixels).
     pub(crate) ground_y: f64,
-    pub(crate) direction: i8,
+    pub(crate) direction: Direction,
     /// Pixels per unit of H (the person's pixel height).
     pub(crate) scale: f64,
 }
@@ -788,7 +797,7 @@ impl Placement {
         let (x, h) = self.trajectory.at(t);
         let (x0, _) = self.trajectory.at(0.0);
         DVec2::new(
-            self.x_at_0 + f64::from(self.direction) * (x - x0) * self.scale,
+            self.x_at_0 + self.direction.sign() * (x - x0) * self.scale,
             self.ground_y - h * self.scale,
         )
     }
@@ -866,7 +875,7 @@ mod tests {
             trajectory: p.trajectory(-5.0, 105.0),
             x_at_0: 0.0,
             ground_y: 500.0,
-            direction: 1,
+            direction: Direction::LeftToRight,
             scale: 300.0,
         };
         (p, place)
