@@ -183,7 +183,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     assert_eq!(run1["a"]["frames"], FRAMES);
     assert_eq!(run1["a"]["captured"], a.per_frame.len().to_string());
     let period: f64 = run1["b"]["period_s"].parse().unwrap();
-    assert!((period - b.extras["gait"]["period_s"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((period - b.extras.gait.unwrap().period_s).abs() < 1e-9);
     assert_eq!(run1["bad"]["status"], "failed");
     assert!(
         run1["bad"]["error"].contains("0000.png"),
@@ -284,8 +284,8 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
     );
     let first = read_capture(&cwd.join("out/walk"));
     let second = read_capture(&cwd.join("out/walk-2"));
-    assert_eq!(first.extras["input"], "x/walk/frames");
-    assert_eq!(second.extras["input"], "y/walk/frames");
+    assert_eq!(first.extras.input.as_deref(), Some("x/walk/frames"));
+    assert_eq!(second.extras.input.as_deref(), Some("y/walk/frames"));
 
     // One input: the output folder is the capture itself, and it is refused the second time.
     let one = gaitcap(

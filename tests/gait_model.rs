@@ -61,7 +61,7 @@ fn run(cfg: &SynthConfig) -> Row {
     let global = global::estimate(&edges, &GlobalConfig::default()).unwrap();
     let gait = model::estimate(&edges, &global, &ModelConfig::default()).unwrap();
     let truth = &out.truth;
-    let drawn = &truth.extras["person"]["leg_widths_px"];
+    let drawn = &truth.extras.other["person"]["leg_widths_px"];
     let d = |k: &str| drawn[k].as_f64().unwrap();
     let w = gait.leg_widths_px;
     let p = gait.rigid.params;

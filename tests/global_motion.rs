@@ -100,7 +100,7 @@ fn run(cfg: &SynthConfig) -> (Row, GlobalMotion) {
     let v_err = (g.velocity_px_per_frame - v_vis).abs() / v_vis.abs();
     let v_err_mean = (g.velocity_px_per_frame - truth.velocity_px_per_frame).abs()
         / truth.velocity_px_per_frame.abs();
-    let walker_chosen = out.truth.extras.get("distractor").map(|d| {
+    let walker_chosen = out.truth.extras.other.get("distractor").map(|d| {
         let dv = d["velocity_px_per_frame"].as_f64().unwrap_or(f64::NAN);
         (g.velocity_px_per_frame - truth.velocity_px_per_frame).abs()
             < (g.velocity_px_per_frame - dv).abs()

@@ -247,6 +247,7 @@ pub fn table(name: &str, e: &Evaluation) -> String {
 mod tests {
     use super::*;
     use crate::body::Direction;
+    use crate::capture::Extras;
     use crate::capture::{Source, Subject, CAPTURE_FORMAT, TRUTH_FORMAT};
 
     fn capture(format: &str, n: usize) -> Capture {
@@ -283,7 +284,7 @@ mod tests {
             },
             per_frame,
             heel_strikes: None,
-            extras: serde_json::Value::Null,
+            extras: Extras::default(),
         }
     }
 

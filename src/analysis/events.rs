@@ -112,6 +112,7 @@ pub fn detect(capture: &Capture) -> Vec<Event> {
 mod tests {
     use super::*;
     use crate::body::Direction;
+    use crate::capture::Extras;
     use crate::capture::{Source, Subject, CAPTURE_FORMAT};
 
     #[test]
@@ -153,7 +154,7 @@ mod tests {
             },
             per_frame,
             heel_strikes: None,
-            extras: serde_json::Value::Null,
+            extras: Extras::default(),
         };
         let ev = detect(&c);
         let rhs: Vec<f64> = ev

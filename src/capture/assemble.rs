@@ -5,18 +5,21 @@
 //! The joints are the forward kinematics of the final angles (`body2d::leg_joints`), and the angles written are
 //! recomputed from those joints (`angles::leg_angles`), so file, joints and exports agree exactly.
 
+use std::collections::BTreeMap;
+
 use glam::DVec2;
+use serde_json::json;
 
 use super::{
-    Capture, Contours, FrameRecord, LegContour, LegRecord, Legs, Source, Subject, CAPTURE_FORMAT,
-    CAPTURE_VERSION,
+    Capture, Contours, Extras, FrameRecord, GaitSummary, LegContour, LegRecord, Legs, Source,
+    Subject, CAPTURE_FORMAT, CAPTURE_VERSION,
 };
 use crate::body::angles::leg_angles;
 use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
 use crate::body::PerLeg;
 use crate::contour::reestimate::FinalLeg;
 use crate::contour::{self, ContourFrame};
-use crate::global::{self, GlobalConfig, GlobalMotion};
+use crate::global::{self, GlobalConfig, GlobalMotion, GlobalWarning};
 use crate::io::Sequence;
 use crate::model::fit::RigidFrame;
 use crate::model::GaitFit;
@@ -26,9 +29,38 @@ fn px(v: DVec2) -> [f64; 2] {
     [v.x, v.y]
 }
 
-/// Warnings for walker-shaped motions that passed the same test as the captured walker but were not
-/// captured (a second person in view): the capture follows one walker, and the user should know which.
-fn other_walkers(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<String> {
+/// Something that may be wrong with a capture, written as one sentence in `extras.warnings`.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CaptureWarning {
+    /// A warning of the global-motion stage.
+    #[error(transparent)]
+    Global(#[from] GlobalWarning),
+    /// A walker-shaped motion that passed the same test as the captured walker but was not captured (a
+    /// second person in view): the capture follows one walker, and the user should know which.
+    #[error(
+        "a second walker-shaped motion at {velocity_px_per_frame:.2} px/frame (shape-template correlation {template_ncc:.2}) was not captured; \
+         the capture follows the one at {chosen_velocity_px_per_frame:.2} px/frame (correlation {chosen_template_ncc:.2})"
+    )]
+    OtherWalker {
+        /// Its image velocity.
+        velocity_px_per_frame: f64,
+        /// Its shape-template correlation.
+        template_ncc: f64,
+        /// The captured walker's image velocity.
+        chosen_velocity_px_per_frame: f64,
+        /// The captured walker's template correlation (NaN when unknown).
+        chosen_template_ncc: f64,
+    },
+}
+
+/// Every warning of a capture: the global-motion stage's, then the walkers not captured.
+pub fn warnings(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<CaptureWarning> {
+    let mut w: Vec<CaptureWarning> = global.warnings.iter().cloned().map(Into::into).collect();
+    w.extend(other_walkers(global, cfg));
+    w
+}
+
+fn other_walkers(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<CaptureWarning> {
     let chosen = global.quality.candidates.iter().find(|c| c.chosen);
     global
         .quality
@@ -40,15 +72,12 @@ fn other_walkers(global: &GlobalMotion, cfg: &GlobalConfig) -> Vec<String> {
                 && c.plausible_speed
                 && c.template_ncc >= cfg.min_template_ncc
         })
-        .map(|c| {
-            format!(
-                "a second walker-shaped motion at {:.2} px/frame (shape-template correlation {:.2}) was not captured; \
-                 the capture follows the one at {:.2} px/frame (correlation {:.2})",
-                c.velocity_px_per_frame,
-                c.template_ncc,
-                chosen.map_or(global.velocity_px_per_frame, |w| w.velocity_px_per_frame),
-                chosen.map_or(f64::NAN, |w| w.template_ncc),
-            )
+        .map(|c| CaptureWarning::OtherWalker {
+            velocity_px_per_frame: c.velocity_px_per_frame,
+            template_ncc: c.template_ncc,
+            chosen_velocity_px_per_frame: chosen
+                .map_or(global.velocity_px_per_frame, |w| w.velocity_px_per_frame),
+            chosen_template_ncc: chosen.map_or(f64::NAN, |w| w.template_ncc),
         })
         .collect()
 }
@@ -121,8 +150,10 @@ pub fn assemble(
     let mpp = cfg.height_m / h;
     let speed = global.velocity_px_per_frame.abs() * fps * mpp;
     let period_s = period_frames / fps;
-    let mut warnings: Vec<String> = global.warnings.iter().map(ToString::to_string).collect();
-    warnings.extend(other_walkers(global, &cfg.global));
+    let warnings: Vec<String> = warnings(global, &cfg.global)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
     Capture {
         format: CAPTURE_FORMAT.into(),
         version: CAPTURE_VERSION,
@@ -141,26 +172,31 @@ pub fn assemble(
         },
         per_frame,
         heel_strikes: None,
-        extras: serde_json::json!({
-            "input": seq.info.source.display().to_string(),
-            "gait": {
-                "period_s": period_s,
-                "cadence_steps_per_min": 120.0 / period_s,
-                "stride_m": speed * period_s,
-                "step_m": 0.5 * speed * period_s,
-                "speed_m_per_s": speed,
-                "direction": dir.label(),
-            },
-            "leg_widths_px": gait.leg_widths_px,
-            "near_leg": gait.near_leg,
-            "model": {
-                "params": frames.first().map(|_| gait.rigid.params),
-                "score": gait.rigid.score,
-                "alternative_score": gait.rigid.alternative_score,
-                "prior_score": gait.rigid.prior_score,
-            },
-            "warnings": warnings,
-            "generator": format!("gaitcap {}", env!("CARGO_PKG_VERSION")),
-        }),
+        extras: Extras {
+            input: Some(seq.info.source.display().to_string()),
+            generator: Some(format!("gaitcap {}", env!("CARGO_PKG_VERSION"))),
+            gait: Some(GaitSummary {
+                period_s,
+                cadence_steps_per_min: 120.0 / period_s,
+                stride_m: speed * period_s,
+                step_m: 0.5 * speed * period_s,
+                speed_m_per_s: speed,
+                direction: dir,
+            }),
+            near_leg: Some(gait.near_leg),
+            warnings: Some(warnings),
+            other: BTreeMap::from([
+                ("leg_widths_px".to_string(), json!(gait.leg_widths_px)),
+                (
+                    "model".to_string(),
+                    json!({
+                        "params": frames.first().map(|_| gait.rigid.params),
+                        "score": gait.rigid.score,
+                        "alternative_score": gait.rigid.alternative_score,
+                        "prior_score": gait.rigid.prior_score,
+                    }),
+                ),
+            ]),
+        },
     }
 }

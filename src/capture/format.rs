@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::Extras;
 use crate::body::Direction;
 use crate::body::PerLeg;
 
@@ -141,9 +142,9 @@ pub struct Capture {
     /// Ground truth only: heel strikes per leg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heel_strikes: Option<HeelStrikes>,
-    /// Free-form extra information (gait parameters, generator settings, warnings).
-    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
-    pub extras: serde_json::Value,
+    /// What the capture says about itself: gait parameters, warnings, input, generator and more.
+    #[serde(default, skip_serializing_if = "Extras::is_empty")]
+    pub extras: Extras,
 }
 
 /// A capture or truth file that cannot be read.
@@ -266,7 +267,7 @@ mod tests {
                 ..Default::default()
             }],
             heel_strikes: None,
-            extras: serde_json::Value::Null,
+            extras: Extras::default(),
         }
     }
 

@@ -2,6 +2,8 @@
 //! assembly from the stages' results ([`assemble`]).
 
 pub mod assemble;
+mod extras;
 mod format;
 
+pub use extras::{Extras, GaitSummary};
 pub use format::*;

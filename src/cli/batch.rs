@@ -16,6 +16,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::capture::GaitSummary;
 use crate::capture::{Capture, CAPTURE_FORMAT};
 use crate::io::{list_frames, natural_cmp, VIDEO_EXTENSIONS};
 use crate::output::{write_bytes_atomic, OutputError, Overwrite};
@@ -444,7 +445,7 @@ impl Status {
 
 /// Gait parameters of a capture, as the summary reports them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct GaitSummary {
+pub struct SummaryNumbers {
     /// Frames in the input.
     pub frames: usize,
     /// Frames captured (walker fully in view).
@@ -459,18 +460,17 @@ pub struct GaitSummary {
     pub speed_m_per_s: f64,
 }
 
-impl GaitSummary {
+impl SummaryNumbers {
     /// Reads the numbers from a capture (`source.frames`, `per_frame`, `extras.gait`).
     pub fn of(capture: &Capture) -> Self {
-        let gait = &capture.extras["gait"];
-        let num = |key: &str| gait[key].as_f64().unwrap_or(f64::NAN);
+        let num = |f: fn(&GaitSummary) -> f64| capture.extras.gait.as_ref().map_or(f64::NAN, f);
         Self {
             frames: capture.source.frames,
             captured: capture.per_frame.len(),
-            period_s: num("period_s"),
-            cadence_steps_per_min: num("cadence_steps_per_min"),
-            stride_m: num("stride_m"),
-            speed_m_per_s: num("speed_m_per_s"),
+            period_s: num(|g| g.period_s),
+            cadence_steps_per_min: num(|g| g.cadence_steps_per_min),
+            stride_m: num(|g| g.stride_m),
+            speed_m_per_s: num(|g| g.speed_m_per_s),
         }
     }
 }
@@ -509,11 +509,11 @@ impl SummaryRow {
     pub fn new(
         job: &Job,
         status: Status,
-        gait: Option<&GaitSummary>,
+        gait: Option<&SummaryNumbers>,
         time_s: f64,
         error: Option<String>,
     ) -> Self {
-        let finite = |f: fn(&GaitSummary) -> f64| gait.map(f).filter(|v| v.is_finite());
+        let finite = |f: fn(&SummaryNumbers) -> f64| gait.map(f).filter(|v| v.is_finite());
         Self {
             sequence: job.name.clone(),
             input: job.input.display().to_string(),
@@ -766,7 +766,7 @@ mod tests {
             height_m: None,
             fps: None,
         };
-        let gait = GaitSummary {
+        let gait = SummaryNumbers {
             frames: 40,
             captured: 30,
             period_s: 1.1,

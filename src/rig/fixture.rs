@@ -6,6 +6,7 @@ use crate::body::angles::leg_angles;
 use crate::body::body2d::{hip_positions, leg_joints, LegGeometry};
 use crate::body::Direction;
 use crate::body::WINTER;
+use crate::capture::Extras;
 use crate::capture::{Capture, FrameRecord, LegRecord, Source, Subject, CAPTURE_FORMAT};
 use crate::model::normative::NormativeCurves;
 
@@ -77,6 +78,6 @@ pub fn normative_capture(direction: Direction, frames: usize, skip: &[usize]) ->
         },
         per_frame,
         heel_strikes: None,
-        extras: serde_json::Value::Null,
+        extras: Extras::default(),
     }
 }

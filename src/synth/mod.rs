@@ -36,6 +36,7 @@ use thiserror::Error;
 
 use crate::body::angles::leg_angles;
 use crate::body::Direction;
+use crate::capture::Extras;
 use crate::capture::{
     Capture, Contours, FrameRecord, HeelStrikes, LegContour, LegJoints, LegRecord, Legs, Source,
     Subject, CAPTURE_VERSION, TRUTH_FORMAT,
@@ -437,7 +438,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             left: strikes(0.5),
             right: strikes(0.0),
         }),
-        extras,
+        extras: Extras::from_json(extras),
     };
     Ok(SynthOutput {
         frames,

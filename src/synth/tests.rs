@@ -236,7 +236,7 @@ fn per_seed_parameters_are_in_range() {
             ..SynthConfig::default()
         })
         .unwrap();
-        let p = &out.truth.extras["person"];
+        let p = &out.truth.extras.other["person"];
         let f = |k: &str| p[k].as_f64().unwrap();
         assert!((1.5..=1.95).contains(&f("height_m")));
         assert!((90.0..=125.0).contains(&f("cadence_steps_per_min")));

@@ -22,8 +22,8 @@ use rayon::prelude::*;
 
 use super::capture::{capture_one, Args, Settings, Target};
 use crate::cli::batch::{
-    check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary,
-    GaitSummary, Job, Status, SummaryRow,
+    check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary, Job,
+    Status, SummaryNumbers, SummaryRow,
 };
 use crate::output::Overwrite;
 
@@ -49,10 +49,10 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
     let total = jobs.len();
     let started = Instant::now();
     // Already captured: skipped without --force (checked up front so the ETA counts only real work).
-    let finished: Vec<Option<GaitSummary>> = jobs
+    let finished: Vec<Option<SummaryNumbers>> = jobs
         .par_iter()
         .map(|j| match settings.overwrite {
-            Overwrite::Refuse => finished_capture(&j.output).map(|c| GaitSummary::of(&c)),
+            Overwrite::Refuse => finished_capture(&j.output).map(|c| SummaryNumbers::of(&c)),
             Overwrite::Force => None,
         })
         .collect();
@@ -192,7 +192,7 @@ fn capture_job(job: &Job, args: &Args, settings: &Settings) -> SummaryRow {
     let time = started.elapsed().as_secs_f64();
     match result {
         Ok(Ok(c)) => {
-            let gait = GaitSummary::of(&c.capture);
+            let gait = SummaryNumbers::of(&c.capture);
             SummaryRow::new(job, Status::Ok, Some(&gait), time, None)
         }
         Ok(Err(e)) => SummaryRow::new(job, Status::Failed, None, time, Some(one_line(&e))),

@@ -274,9 +274,9 @@ fn run_single(target: &Target<'_>, settings: &Settings, quiet: bool) -> Result<(
     if quiet {
         return Ok(());
     }
-    let gait = &capture.extras["gait"];
-    for w in capture.extras["warnings"].as_array().into_iter().flatten() {
-        eprintln!("warning: {}", w.as_str().unwrap_or_default());
+    let gait = capture.extras.gait.as_ref();
+    for w in capture.extras.warnings() {
+        eprintln!("warning: {w}");
     }
     let total = started.elapsed().as_secs_f64();
     let frames = capture.source.frames;
@@ -290,12 +290,12 @@ fn run_single(target: &Target<'_>, settings: &Settings, quiet: bool) -> Result<(
     );
     println!(
         "  walking {}, gait period {:.2} frames ({:.2} s), cadence {:.1} steps/min, stride {:.2} m, speed {:.2} m/s (height {} m)",
-        gait["direction"].as_str().unwrap_or_default(),
+        gait.map_or("", |g| g.direction.label()),
         capture.subject.gait_period_frames,
-        gait["period_s"].as_f64().unwrap_or_default(),
-        gait["cadence_steps_per_min"].as_f64().unwrap_or_default(),
-        gait["stride_m"].as_f64().unwrap_or_default(),
-        gait["speed_m_per_s"].as_f64().unwrap_or_default(),
+        gait.map_or(0.0, |g| g.period_s),
+        gait.map_or(0.0, |g| g.cadence_steps_per_min),
+        gait.map_or(0.0, |g| g.stride_m),
+        gait.map_or(0.0, |g| g.speed_m_per_s),
         target.height_m
     );
     let stages: Vec<String> = timings

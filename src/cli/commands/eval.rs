@@ -69,11 +69,7 @@ fn truth_for(capture: &Path) -> Result<Option<PathBuf>> {
         return Ok(Some(beside));
     }
     let c = Capture::read(capture)?;
-    let input = c
-        .extras
-        .get("input")
-        .and_then(|v| v.as_str())
-        .map(PathBuf::from);
+    let input = c.extras.input.as_deref().map(PathBuf::from);
     Ok(input.map(|i| i.join("truth.json")).filter(|t| t.is_file()))
 }
 
