@@ -5,22 +5,22 @@
 //! **In:** [`MotionEdges`] (moving-edge images `E_t`) and a [`GlobalConfig`]. **Out:** [`GlobalMotion`].
 //!
 //! **Steps.**
-//! 1. *Velocity candidates* (`velocity.rs`): a coarse velocity spectrum from band projections of `E_t`
+//! 1. *Velocity candidates* (`screen.rs`, `velocity.rs`): a coarse velocity spectrum from band projections of `E_t`
 //!    (cross-correlation of frames `lag` apart, all shifts by FFT), over both directions and every speed from
 //!    [`GlobalConfig::min_speed_heights_per_s`] of the smallest walker to
 //!    [`GlobalConfig::max_speed_heights_per_s`] of one as tall as the frame.
-//! 2. *Eq. 1 per candidate*, `dy_t = 0`: golden-section refinement of `u` on the sharpness `Σ A_u²` of the
+//! 2. *Eq. 1 per candidate* (`screen.rs`), `dy_t = 0`: golden-section refinement of `u` on the sharpness `Σ A_u²` of the
 //!    accumulation of downsampled edge maps; then the walker's box and height in `A_u`, and the correlation of
 //!    `A_u` with a shape template built from Winter's proportions scaled to that height (`shape.rs`). The
 //!    walker is the tallest candidate whose template correlation is close to the best (and whose speed is
 //!    plausible for its size), so neither a brighter object of another shape nor a smaller, more distant
 //!    figure at another speed is picked.
-//! 3. *Tracking*: the head-and-torso part of the full-resolution `A_u` is matched in every frame (sub-pixel x
+//! 3. *Tracking* (`track.rs`): the head-and-torso part of the full-resolution `A_u` is matched in every frame (sub-pixel x
 //!    and y); a robust line through the x positions gives the final velocity, and the walker's box gives the
 //!    frames where it is fully in view.
-//! 4. *Period and phase* (`period.rs`, Fig. 3): the outer-leg-region edge fraction over the in-view frames has
+//! 4. *Period and phase* (`phase.rs`, `period.rs`, Fig. 3): the outer-leg-region edge fraction over the in-view frames has
 //!    the step period; stride = 2 steps. Its maxima mark heel strike + 5 % of the stride (`docs/method.md` §1.3).
-//! 5. *Eq. 3*: `dy_t = A_y sin(2(ωt + φ_h) + ψ)` (y down), amplitude and offset fitted to the tracked torso
+//! 5. *Eq. 3* (`oscillation.rs`): `dy_t = A_y sin(2(ωt + φ_h) + ψ)` (y down), amplitude and offset fitted to the tracked torso
 //!    heights when that fit is plausible, else the paper's `ψ = π/4` (i.e. `+π/8` inside the `sin 2(·)`) and
 //!    `A_y = 0.013 H`; then a second accumulation with `dy_t`, from which the height and the head and torso
 //!    ellipses (Fig. 2e) are taken.
@@ -35,11 +35,15 @@
 //! `docs/method.md` proposals, documented on each field.
 
 mod accumulate;
+mod oscillation;
 mod period;
+mod phase;
+mod screen;
 mod shape;
+mod track;
 mod velocity;
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -566,211 +570,6 @@ fn scaled(mut p: Plane<f32>, by: f32) -> Plane<f32> {
     p
 }
 
-/// Result of tracking the head-and-torso template in one frame.
-#[derive(Clone, Copy, Debug)]
-struct Track {
-    t: usize,
-    x: f64,
-    y: f64,
-    ncc: f64,
-}
-
-/// Sum of `template · E_t` with the template's top-left at `(ox, oy)` of the frame (caller keeps it inside).
-fn correlate(template: &Plane<f32>, frame: &Plane<u8>, ox: usize, oy: usize) -> f64 {
-    let tw = template.width();
-    template
-        .rows()
-        .enumerate()
-        .map(|(ty, trow)| f64::from(dot(trow, &frame.row(oy + ty)[ox..ox + tw])))
-        .sum()
-}
-
-/// Lanes of [`dot`]'s partial sums.
-const DOT_LANES: usize = 8;
-
-/// `Σ a_i b_i` over the shorter of the two rows, in [`DOT_LANES`] partial sums (one float sum is a chain
-/// of dependent additions that cannot vectorise; eight independent ones can). The order is fixed, so the
-/// result is the same on every run.
-fn dot(a: &[f32], b: &[u8]) -> f32 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut lanes = [0.0f32; DOT_LANES];
-    let (ac, bc) = (a.chunks_exact(DOT_LANES), b.chunks_exact(DOT_LANES));
-    let tail: f32 = ac
-        .remainder()
-        .iter()
-        .zip(bc.remainder())
-        .map(|(&x, &y)| x * f32::from(y))
-        .sum();
-    for (ca, cb) in ac.zip(bc) {
-        for ((l, &x), &y) in lanes.iter_mut().zip(ca).zip(cb) {
-            *l += x * f32::from(y);
-        }
-    }
-    lanes.iter().sum::<f32>() + tail
-}
-
-fn parabolic(a: f64, b: f64, c: f64) -> f64 {
-    let d = a - 2.0 * b + c;
-    if d < 0.0 {
-        (0.5 * (a - c) / d).clamp(-0.5, 0.5)
-    } else {
-        0.0
-    }
-}
-
-/// Tracks the template (region `x0, y0` of the reference accumulation) in every frame around the predicted
-/// shift `u (t − t_ref)`.
-fn track(
-    frames: &[Plane<u8>],
-    template: &Plane<f32>,
-    (x0, y0): (usize, usize),
-    u: f64,
-    t_ref: f64,
-    reach: (usize, usize),
-) -> Vec<Track> {
-    let (w, h) = (frames[0].width() as isize, frames[0].height() as isize);
-    let (tw, th) = (template.width() as isize, template.height() as isize);
-    let tnorm = template
-        .as_slice()
-        .iter()
-        .map(|&v| f64::from(v) * f64::from(v))
-        .sum::<f64>()
-        .sqrt();
-    frames
-        .par_iter()
-        .enumerate()
-        .filter_map(|(t, frame)| {
-            let p = (u * (t as f64 - t_ref)).round() as isize;
-            let (rx, ry) = (reach.0 as isize, reach.1 as isize);
-            let xa = x0 as isize + p - rx - 1;
-            let xb = x0 as isize + p + rx + 1 + tw;
-            let ya = y0 as isize - ry - 1;
-            let yb = y0 as isize + ry + 1 + th;
-            if xa < 0 || ya < 0 || xb > w || yb > h {
-                return None;
-            }
-            let at = |dx: isize, dy: isize| {
-                correlate(
-                    template,
-                    frame,
-                    (x0 as isize + p + dx) as usize,
-                    (y0 as isize + dy) as usize,
-                )
-            };
-            let xs: Vec<f64> = (-rx - 1..=rx + 1).map(|d| at(d, 0)).collect();
-            let bi = (1..xs.len() - 1).max_by(|&a, &b| xs[a].total_cmp(&xs[b]))?;
-            let bx = bi as isize - rx - 1;
-            let ys: Vec<f64> = (-ry - 1..=ry + 1).map(|d| at(bx, d)).collect();
-            let bj = (1..ys.len() - 1).max_by(|&a, &b| ys[a].total_cmp(&ys[b]))?;
-            let by = bj as isize - ry - 1;
-            let fx = parabolic(xs[bi - 1], xs[bi], xs[bi + 1]);
-            let fy = parabolic(ys[bj - 1], ys[bj], ys[bj + 1]);
-            let (ox, oy) = ((x0 as isize + p + bx) as usize, (y0 as isize + by) as usize);
-            let enorm = (0..template.height())
-                .map(|ty| {
-                    frame.row(oy + ty)[ox..ox + template.width()]
-                        .iter()
-                        .map(|&v| f64::from(v) * f64::from(v))
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-                .sqrt();
-            let ncc = if enorm > 0.0 && tnorm > 0.0 {
-                ys[bj] / (enorm * tnorm)
-            } else {
-                0.0
-            };
-            Some(Track {
-                t,
-                x: (p + bx) as f64 + fx,
-                y: by as f64 + fy,
-                ncc,
-            })
-        })
-        .collect()
-}
-
-/// Least-squares line `x = a + u (t − t_ref)` with two rounds of rejecting residuals over 3 MADs (at least
-/// 0.5 px). Returns `(a, u, used, rms)`.
-fn robust_line(tracks: &[Track], t_ref: f64) -> Option<(f64, f64, Vec<bool>, f64)> {
-    let mut used: Vec<bool> = vec![true; tracks.len()];
-    let mut fit = None;
-    for _ in 0..3 {
-        let pts: Vec<(f64, f64)> = tracks
-            .iter()
-            .zip(&used)
-            .filter(|(_, &u)| u)
-            .map(|(tr, _)| (tr.t as f64 - t_ref, tr.x))
-            .collect();
-        if pts.len() < 5 {
-            return fit;
-        }
-        let n = pts.len() as f64;
-        let mt = pts.iter().map(|p| p.0).sum::<f64>() / n;
-        let mx = pts.iter().map(|p| p.1).sum::<f64>() / n;
-        let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
-        if stt <= 0.0 {
-            return fit;
-        }
-        let u = pts.iter().map(|p| (p.0 - mt) * (p.1 - mx)).sum::<f64>() / stt;
-        let a = mx - u * mt;
-        let res: Vec<f64> = tracks
-            .iter()
-            .map(|tr| tr.x - a - u * (tr.t as f64 - t_ref))
-            .collect();
-        let mut abs: Vec<f64> = res
-            .iter()
-            .zip(&used)
-            .filter(|(_, &k)| k)
-            .map(|(r, _)| r.abs())
-            .collect();
-        abs.sort_by(f64::total_cmp);
-        let mad = abs[abs.len() / 2];
-        let limit = (3.0 * 1.4826 * mad).max(0.5);
-        let rms = (abs.iter().map(|r| r * r).sum::<f64>() / abs.len() as f64).sqrt();
-        fit = Some((a, u, used.clone(), rms));
-        used = res.iter().map(|r| r.abs() <= limit).collect();
-    }
-    fit
-}
-
-/// Least squares of `y = c0 + c1 τ + a sin θ + b cos θ` (τ = t − t_ref, θ = 2(ωt + φ_h)); returns `(a, b)`.
-fn fit_oscillation(samples: &[(f64, f64)], t_ref: f64, omega: f64, phi: f64) -> Option<(f64, f64)> {
-    let mut m = [[0f64; 4]; 4];
-    let mut r = [0f64; 4];
-    for &(t, y) in samples {
-        let th = 2.0 * (omega * t + phi);
-        let f = [1.0, t - t_ref, th.sin(), th.cos()];
-        for i in 0..4 {
-            for j in 0..4 {
-                m[i][j] += f[i] * f[j];
-            }
-            r[i] += f[i] * y;
-        }
-    }
-    // Gaussian elimination with partial pivoting.
-    for col in 0..4 {
-        let piv = (col..4).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
-        if m[piv][col].abs() < 1e-9 {
-            return None;
-        }
-        m.swap(col, piv);
-        r.swap(col, piv);
-        for row in 0..4 {
-            if row != col {
-                let k = m[row][col] / m[col][col];
-                let pivot_row = m[col];
-                for (x, p) in m[row].iter_mut().zip(pivot_row) {
-                    *x -= k * p;
-                }
-                r[row] -= k * r[col];
-            }
-        }
-    }
-    Some((r[2] / m[2][2], r[3] / m[3][3]))
-}
-
 /// Estimates the walker's global motion from the moving edges (see the module docs).
 ///
 /// # Errors
@@ -785,7 +584,6 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
     if !(fps.is_finite() && fps > 0.0) {
         return Err(GlobalError::BadFps(fps));
     }
-    let (w, h) = (first.width(), first.height());
     let lag = ((config.lag_s * fps).round() as usize).max(1);
     if n < lag + 2 {
         return Err(GlobalError::TooFewFrames {
@@ -794,6 +592,44 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
             lag,
         });
     }
+    check_motion(frames, first.height())?;
+    let mut warnings = Vec::new();
+    // 1-2. Velocity candidates, screened by Eq. 1 and the shape template.
+    let screened = screen::screen(frames, fps, lag, config, &mut warnings)?;
+    let t_ref = screened.walker().t_ref;
+    // 3. Full-resolution accumulation, head-and-torso template, tracking, velocity line.
+    let tracked = track::track_walker(frames, &screened, config, &mut warnings)?;
+    // 4. Frames in view, from the averaged body's box moved along the line.
+    let view = phase::in_view(frames, &tracked, t_ref, &mut warnings)?;
+    // 5. Period and phase from the outer-leg signal (Fig. 3).
+    let gait = phase::gait_phase(
+        frames,
+        fps,
+        config,
+        (&screened, &tracked, &view),
+        &mut warnings,
+    )?;
+    // 6. Vertical oscillation (Eq. 3), fitted to the tracked torso heights when plausible.
+    let (oscillation, dy) =
+        oscillation::vertical(config, (&tracked, &view, &gait), t_ref, n, &mut warnings);
+    Ok(finish(
+        frames,
+        fps,
+        config,
+        Steps {
+            screened,
+            tracked,
+            view,
+            gait,
+            oscillation,
+            dy,
+        },
+        warnings,
+    ))
+}
+
+/// Fails when no frame holds enough moving edges for a walker (at least two grey levels per image row).
+fn check_motion(frames: &[Plane<u8>], h: usize) -> Result<(), GlobalError> {
     let max_frame_energy = frames
         .par_iter()
         .map(|f| {
@@ -811,480 +647,49 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
             min_energy,
         });
     }
+    Ok(())
+}
+
+/// The results of steps 1-6, for the last.
+struct Steps {
+    screened: screen::Screened,
+    tracked: track::Tracked,
+    view: phase::InView,
+    gait: phase::Phase,
+    oscillation: VerticalOscillation,
+    dy: Vec<f64>,
+}
+
+/// Step 7: a second accumulation with `dy`; the head top and ellipses from it, the floor from the first (the
+/// feet do not oscillate with the torso); then the per-frame records.
+fn finish(
+    frames: &[Plane<u8>],
+    fps: f64,
+    config: &GlobalConfig,
+    s: Steps,
+    warnings: Vec<GlobalWarning>,
+) -> GlobalMotion {
+    let (n, w, h) = (frames.len(), frames[0].width(), frames[0].height());
     let p = &config.proportions;
-
-    // 1. Coarse velocity candidates.
-    let factor = ((h as f64 / config.coarse_height_px as f64).round() as usize).max(1);
-    let proj = Projections::new(frames, config.coarse_bands, factor);
-    let spectrum = lag_spectrum(&proj, lag);
-    let v_max = config.max_speed_heights_per_s * h as f64 / fps;
-    let v_min = config.min_speed_heights_per_s * config.min_height_fraction * h as f64 / fps;
-    let coarse = coarse_candidates(
-        &spectrum,
-        factor,
-        lag,
-        (v_min, v_max),
-        config.candidate_min_ratio,
-        config.max_candidates,
-        config.peak_radius_bins,
-    );
-    let best_strength = coarse.first().map_or(1.0, |c| c.strength);
-
-    // 2. Eq. 1 on downsampled edges for each candidate: refine, measure, score the shape.
-    let down: Vec<Plane<f32>> = frames.par_iter().map(|f| downsample(f, factor)).collect();
-    let down_spans: Vec<Vec<Span>> = down.par_iter().map(row_spans).collect();
-    // Refinement uses at most ~75 frames spread over the whole sequence: the time span, not the count, sets
-    // the velocity resolution.
-    let stride = (n / 75).max(1);
-    let bin = factor as f64 / lag as f64;
-    struct Eval {
-        cand: VelocityCandidate,
-        t_ref: f64,
-        centre_x: f64,
-    }
-    // The candidates' refinements are independent: run them side by side. Telling candidates apart and
-    // scoring their shape needs only a few golden-section steps; the chosen one gets the rest below.
-    let screening = config.refine_iterations.min(SCREENING_ITERATIONS);
-    // Each candidate's grid stays where the coarse peak put it; only when that leaves no walker are the
-    // grids let move towards a best point at their end (`GlobalConfig::refine_extensions`), so a coarse peak
-    // a little off the walker's velocity does not lose the walker, and nothing else changes.
-    let screen = |extensions: usize| {
-        let searches: Vec<(f64, f64, velocity::Search<'_>)> = coarse
-            .par_iter()
-            .map(|c| {
-                let x0 = velocity::locate_1d(&proj, c.velocity);
-                let t_ref = reference_frame(x0, c.velocity, w, n);
-                let mut s = velocity::Search::start(
-                    &down,
-                    &down_spans,
-                    factor,
-                    stride,
-                    t_ref,
-                    (c.velocity - 2.0 * bin, c.velocity + 2.0 * bin),
-                    config.refine_grid,
-                    extensions,
-                );
-                s.step(screening);
-                (x0, t_ref, s)
-            })
-            .collect();
-        let mut evals: Vec<Eval> = Vec::new();
-        for (c, (x0, t_ref, search)) in coarse.iter().zip(&searches) {
-            let (x0, t_ref) = (*x0, *t_ref);
-            let r = search.result();
-            let u = r.velocity;
-            let duplicate = evals.iter().any(|e| {
-                e.cand.status == CandidateStatus::Scored
-                    && (e.cand.velocity_px_per_frame - u).abs() < 0.5 * bin
-            });
-            let status = if r.at_edge {
-                CandidateStatus::NoInteriorPeak
-            } else if duplicate {
-                CandidateStatus::Duplicate
-            } else {
-                CandidateStatus::Scored
-            };
-            if status != CandidateStatus::Scored {
-                evals.push(Eval {
-                    cand: VelocityCandidate {
-                        status,
-                        velocity_px_per_frame: u,
-                        relative_strength: c.strength / best_strength,
-                        template_ncc: 0.0,
-                        height_px: 0.0,
-                        plausible_speed: false,
-                        chosen: false,
-                    },
-                    t_ref,
-                    centre_x: 0.0,
-                });
-                continue;
-            }
-            let acc = remove_row_background(&scaled(
-                accumulate(
-                    &shifted(&down, &down_spans, u, 0.0, t_ref, factor as f64, None),
-                    down[0].width(),
-                    down[0].height(),
-                ),
-                1.0 / n as f32,
-            ));
-            let hint = (x0 + c.velocity * t_ref) / factor as f64;
-            let (ncc, height, centre_x) = match measure_body(&acc, hint) {
-                Some(b) => (
-                    template_score(&acc, &b, p),
-                    b.height() * factor as f64,
-                    b.centre_x * factor as f64,
-                ),
-                None => (0.0, 0.0, hint * factor as f64),
-            };
-            let speed = if height > 0.0 {
-                u.abs() * fps / height
-            } else {
-                0.0
-            };
-            let plausible = (config.min_speed_heights_per_s..=config.max_speed_heights_per_s)
-                .contains(&speed)
-                && height >= 0.5 * config.min_height_fraction * h as f64;
-            evals.push(Eval {
-                cand: VelocityCandidate {
-                    status,
-                    velocity_px_per_frame: u,
-                    relative_strength: c.strength / best_strength,
-                    template_ncc: ncc,
-                    height_px: height,
-                    plausible_speed: plausible,
-                    chosen: false,
-                },
-                t_ref,
-                centre_x,
-            });
-        }
-        let eligible =
-            |e: &Eval| e.cand.plausible_speed && e.cand.template_ncc >= config.min_template_ncc;
-        let best_ncc = evals
-            .iter()
-            .filter(|e| eligible(e))
-            .map(|e| e.cand.template_ncc)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let chosen = evals
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| {
-                eligible(e) && e.cand.template_ncc >= config.walker_like_fraction * best_ncc
-            })
-            .max_by(|a, b| a.1.cand.height_px.total_cmp(&b.1.cand.height_px))
-            .map(|(i, _)| i);
-        (searches, evals, chosen)
-    };
-    let (mut searches, mut evals, mut chosen) = screen(0);
-    if chosen.is_none() && config.refine_extensions > 0 {
-        (searches, evals, chosen) = screen(config.refine_extensions);
-    }
-    let Some(ci) = chosen else {
-        let best = evals
-            .iter()
-            .max_by(|a, b| a.cand.template_ncc.total_cmp(&b.cand.template_ncc));
-        return Err(GlobalError::NoWalker {
-            candidates: evals.len(),
-            best_ncc: best.map_or(0.0, |e| e.cand.template_ncc),
-            best_velocity: best.map_or(0.0, |e| e.cand.velocity_px_per_frame),
-            min_ncc: config.min_template_ncc,
-        });
-    };
-    evals[ci].cand.chosen = true;
-    // The chosen candidate's search, carried on to the full number of steps.
-    let search = &mut searches[ci].2;
-    search.step(config.refine_iterations - screening);
-    evals[ci].cand.velocity_px_per_frame = search.result().velocity;
-    let mut warnings = Vec::new();
-    for e in &evals[..ci] {
-        if e.cand.status == CandidateStatus::Scored
-            && e.cand.relative_strength > evals[ci].cand.relative_strength
-        {
-            warnings.push(GlobalWarning::DistractorRejected {
-                velocity_px_per_frame: e.cand.velocity_px_per_frame,
-                relative_strength: e.cand.relative_strength / evals[ci].cand.relative_strength,
-                template_ncc: e.cand.template_ncc,
-            });
-        }
-    }
-    let u_coarse = evals[ci].cand.velocity_px_per_frame;
-    let t_ref = evals[ci].t_ref;
-
-    // 3. Full-resolution accumulation, head-and-torso template, tracking, velocity line.
-    let inv_n = 1.0 / n as f32;
-    let spans: Vec<Vec<Span>> = frames.par_iter().map(row_spans).collect();
-    let acc1 = remove_row_background(&scaled(
+    let Steps {
+        screened,
+        tracked,
+        view,
+        gait,
+        oscillation,
+        dy,
+    } = s;
+    let walker = screened.walker();
+    let t_ref = walker.t_ref;
+    let (a, u, b1) = (tracked.a, tracked.u, tracked.body);
+    let x_at = |t: f64| tracked.x_at(t, t_ref);
+    let acc2 = remove_row_background(&scaled(
         accumulate(
-            &shifted(frames, &spans, u_coarse, 0.0, t_ref, 1.0, None),
+            &shifted(frames, &tracked.spans, u, a, t_ref, 1.0, Some(&dy)),
             w,
             h,
         ),
-        inv_n,
-    ));
-    let b1 = measure_body(&acc1, evals[ci].centre_x).ok_or(GlobalError::NoWalker {
-        candidates: evals.len(),
-        best_ncc: evals[ci].cand.template_ncc,
-        best_velocity: u_coarse,
-        min_ncc: config.min_template_ncc,
-    })?;
-    let hh = b1.height();
-    let (tx0, tx1) = (
-        (b1.centre_x - 0.25 * hh).max(0.0) as usize,
-        ((b1.centre_x + 0.25 * hh) as usize).min(w),
-    );
-    let (ty0, ty1) = (
-        b1.top.max(0.0) as usize,
-        ((b1.top + (1.0 - p.hip_height) * hh) as usize).min(h),
-    );
-    let mut template = Plane::<f32>::new(tx1.saturating_sub(tx0), ty1.saturating_sub(ty0));
-    for (y, row) in template.rows_mut().enumerate() {
-        row.copy_from_slice(&acc1.row(ty0 + y)[tx0..tx1]);
-    }
-    let mean = template.as_slice().iter().sum::<f32>() / template.as_slice().len().max(1) as f32;
-    template.as_mut_slice().iter_mut().for_each(|v| *v -= mean);
-    let reach_x = ((config.track_reach * hh).ceil() as usize).max(3);
-    let reach_y = ((0.5 * config.track_reach * hh).ceil() as usize).max(2);
-    let tracks = if template.width() > 2 && template.height() > 2 {
-        track(
-            frames,
-            &template,
-            (tx0, ty0),
-            u_coarse,
-            t_ref,
-            (reach_x, reach_y),
-        )
-    } else {
-        Vec::new()
-    };
-    // Keep frames whose match is at least half the median quality (partly hidden or empty frames score low).
-    let mut q: Vec<f64> = tracks.iter().map(|t| t.ncc).collect();
-    q.sort_by(f64::total_cmp);
-    let q_med = q.get(q.len() / 2).copied().unwrap_or(0.0);
-    let good: Vec<Track> = tracks
-        .iter()
-        .copied()
-        .filter(|t| t.ncc >= 0.5 * q_med && t.ncc > 0.0)
-        .collect();
-    let (a, u, used, rms) = match robust_line(&good, t_ref) {
-        Some(f) => f,
-        None => {
-            warnings.push(GlobalWarning::FewTrackedFrames {
-                tracked: good.len(),
-                frames: n,
-            });
-            (0.0, u_coarse, vec![false; good.len()], 0.0)
-        }
-    };
-    let used_tracks: Vec<Track> = good
-        .iter()
-        .zip(&used)
-        .filter(|(_, &k)| k)
-        .map(|(t, _)| *t)
-        .collect();
-
-    // 4. Frames in view, from the averaged body's box moved along the line.
-    let x_at = |t: f64| a + u * (t - t_ref);
-    let in_view: Vec<bool> = (0..n)
-        .map(|t| {
-            let dx = x_at(t as f64);
-            b1.left + dx >= 0.0
-                && b1.right + dx <= (w - 1) as f64
-                && b1.top >= 0.0
-                && b1.bottom <= (h - 1) as f64
-        })
-        .collect();
-    let (f0, f1) = longest_run(&in_view).ok_or(GlobalError::NeverInView {
-        velocity: u,
-        height_px: hh,
-        frames: n,
-    })?;
-    let run = f1 - f0 + 1;
-    if run < n {
-        warnings.push(GlobalWarning::PartlyInView {
-            first: f0,
-            last: f1,
-            frames: n,
-        });
-    }
-
-    // 5. Period and phase from the outer-leg signal (Fig. 3).
-    let lr = &config.leg_region;
-    let (signal, energy): (Vec<f64>, Vec<f64>) = (f0..=f1)
-        .into_par_iter()
-        .map(|t| {
-            let cx = b1.centre_x + x_at(t as f64);
-            leg_fraction(&frames[t], cx, b1.bottom, hh, lr)
-        })
-        .unzip();
-    let (min_step, max_step) = (config.step_period_s.0 * fps, config.step_period_s.1 * fps);
-    let needed = (2.0 * min_step).ceil() as usize + 2;
-    if run < needed {
-        return Err(GlobalError::TooFewInView {
-            in_view: run,
-            first: f0,
-            last: f1,
-            needed,
-            min_step_s: config.step_period_s.0,
-            fps,
-        });
-    }
-    let no_period = |periodicity: f64| GlobalError::NoPeriod {
-        first: f0,
-        last: f1,
-        periodicity,
-        min: config.min_periodicity,
-        min_step,
-        max_step,
-    };
-    // Frames where another moving object (a rejected velocity candidate) crosses the walker's leg region
-    // are left out of the period search: its edges would add a transient that is not the walker's gait.
-    let others: Vec<&Eval> = evals
-        .iter()
-        .enumerate()
-        .filter(|(i, e)| {
-            *i != ci && e.cand.status == CandidateStatus::Scored && e.cand.height_px > 0.0
-        })
-        .map(|(_, e)| e)
-        .collect();
-    // A moving object that was not separated as a candidate shows as a burst of edge energy in the region:
-    // the walker's own leg edges vary by far less than this over a step.
-    let mut sorted = energy.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median_energy = sorted[sorted.len() / 2];
-    let valid: Vec<bool> = (f0..=f1)
-        .map(|t| {
-            let cx = b1.centre_x + x_at(t as f64);
-            energy[t - f0] <= ENERGY_BURST * median_energy
-                && others.iter().all(|e| {
-                    let ox = e.centre_x + e.cand.velocity_px_per_frame * (t as f64 - e.t_ref);
-                    // Half widths: the leg region, and the other object's spread legs (0.35 of its height).
-                    (ox - cx).abs() > lr.outer * hh + 0.35 * e.cand.height_px
-                })
-        })
-        .collect();
-    // Keep the mask only if enough of the signal survives for two shortest steps' worth of pairs.
-    let valid = if valid.iter().filter(|&&v| v).count() as f64 >= 0.6 * valid.len() as f64 {
-        valid
-    } else {
-        vec![true; valid.len()]
-    };
-    // Where the feet band is weakly periodic (grass, shadows and clutter at the feet outdoors), try the taller
-    // band up to the knees as the paper does and keep whichever is more periodic.
-    let feet = step_period_masked(&signal, &valid, f0, (min_step, max_step));
-    let weak = feet
-        .as_ref()
-        .map_or(true, |s| s.periodicity < WEAK_PERIODICITY);
-    let feet = if weak {
-        let tall = LegRegion {
-            top: WINTER.knee_height,
-            ..*lr
-        };
-        let knee_signal: Vec<f64> = (f0..=f1)
-            .into_par_iter()
-            .map(|t| {
-                leg_fraction(
-                    &frames[t],
-                    b1.centre_x + x_at(t as f64),
-                    b1.bottom,
-                    hh,
-                    &tall,
-                )
-                .0
-            })
-            .collect();
-        match (
-            feet,
-            step_period_masked(&knee_signal, &valid, f0, (min_step, max_step)),
-        ) {
-            (Ok(a), Ok(b)) => Ok(if b.periodicity > a.periodicity { b } else { a }),
-            (Err(_), Ok(b)) => Ok(b),
-            (a, Err(_)) => a,
-        }
-    } else {
-        feet
-    };
-    let step = match feet {
-        Ok(s) => s,
-        Err(PeriodIssue::NoPeak { best }) => return Err(no_period(best)),
-        Err(PeriodIssue::TooShort { needed, .. }) => {
-            return Err(GlobalError::TooFewInView {
-                in_view: run,
-                first: f0,
-                last: f1,
-                needed,
-                min_step_s: config.step_period_s.0,
-                fps,
-            })
-        }
-    };
-    if step.periodicity < config.min_periodicity {
-        return Err(no_period(step.periodicity));
-    }
-    if step.periodicity < WEAK_PERIODICITY {
-        warnings.push(GlobalWarning::WeakPeriodicity {
-            periodicity: step.periodicity,
-        });
-    }
-    let period = 2.0 * step.frames;
-    if (run as f64) < period {
-        return Err(GlobalError::ShorterThanCycle {
-            in_view: run,
-            period,
-        });
-    }
-    let mut hs = step.peak_time - config.peak_after_heel_strike * period;
-    hs = f0 as f64 + (hs - f0 as f64).rem_euclid(step.frames);
-    let omega = TAU / period;
-    let phase_rad = (-omega * hs).rem_euclid(TAU);
-    let first_hs = hs - step.frames * (hs / step.frames).floor();
-    let heel_strikes: Vec<f64> = (0..)
-        .map(|k| first_hs + f64::from(k) * step.frames)
-        .take_while(|&t| t <= (n - 1) as f64)
-        .collect();
-
-    // 6. Vertical oscillation (Eq. 3), fitted to the tracked torso heights when plausible.
-    let default_amp = config.dy_amplitude * hh;
-    let samples: Vec<(f64, f64)> = used_tracks
-        .iter()
-        .filter(|t| (f0..=f1).contains(&t.t))
-        .map(|t| (t.t as f64, t.y))
-        .collect();
-    let fitted = if !config.fit_dy {
-        Err("fitting is off".to_string())
-    } else if (samples.len() as f64) < period {
-        Err(format!(
-            "{} tracked frames, fewer than one cycle",
-            samples.len()
-        ))
-    } else {
-        match fit_oscillation(&samples, t_ref, omega, phase_rad) {
-            // Plausible: 0.2-4 % of stature (Winter's trunk moves 1.3 % amplitude).
-            Some((sa, sb)) => {
-                let amp = sa.hypot(sb);
-                if (0.002 * hh..=0.04 * hh).contains(&amp) {
-                    Ok((amp, sb.atan2(sa)))
-                } else {
-                    Err(format!(
-                        "fitted amplitude {amp:.2} px is outside 0.2-4 % of the height"
-                    ))
-                }
-            }
-            None => Err("singular fit".to_string()),
-        }
-    };
-    let oscillation = match fitted {
-        Ok((amplitude_px, offset_rad)) => VerticalOscillation {
-            amplitude_px,
-            offset_rad,
-            fitted: true,
-        },
-        Err(reason) => {
-            if config.fit_dy {
-                warnings.push(GlobalWarning::DefaultOscillation {
-                    reason,
-                    amplitude_px: default_amp,
-                });
-            }
-            VerticalOscillation {
-                amplitude_px: default_amp,
-                offset_rad: PI / 4.0,
-                fitted: false,
-            }
-        }
-    };
-    let dy: Vec<f64> = (0..n)
-        .map(|t| {
-            oscillation.amplitude_px
-                * (2.0 * (omega * t as f64 + phase_rad) + oscillation.offset_rad).sin()
-        })
-        .collect();
-
-    // 7. Second accumulation with dy: head top and ellipses from it; the floor from the first (the feet do
-    //    not oscillate with the torso).
-    let acc2 = remove_row_background(&scaled(
-        accumulate(&shifted(frames, &spans, u, a, t_ref, 1.0, Some(&dy)), w, h),
-        inv_n,
+        1.0 / n as f32,
     ));
     let b2 = measure_body(&acc2, b1.centre_x).unwrap_or(b1);
     let body_box = BodyBox {
@@ -1298,7 +703,8 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
 
     let hip_y = body_box.bottom - p.hip_height * height_px;
     let pelvis = |t: f64, dyt: f64| [body_box.centre_x + x_at(t), hip_y + dyt];
-    let track_res: std::collections::HashMap<usize, f64> = used_tracks
+    let track_res: std::collections::HashMap<usize, f64> = tracked
+        .used
         .iter()
         .map(|tr| (tr.t, tr.x - x_at(tr.t as f64)))
         .collect();
@@ -1315,14 +721,14 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
                     body_box.bottom,
                 ],
                 dy_px: dy[t],
-                in_view: in_view[t],
+                in_view: view.flags[t],
                 track_residual_px: track_res.get(&t).copied(),
             }
         })
         .collect();
-    let mid_dy = oscillation.amplitude_px
-        * (2.0 * (omega * t_ref + phase_rad) + oscillation.offset_rad).sin();
-    Ok(GlobalMotion {
+    let mid_dy = oscillation.at(TAU / gait.period, gait.phase_rad, t_ref);
+    let template_ncc = walker.cand.template_ncc;
+    GlobalMotion {
         frames: n,
         fps,
         direction: Direction::of_velocity(u),
@@ -1333,26 +739,26 @@ pub fn estimate(edges: &MotionEdges, config: &GlobalConfig) -> Result<GlobalMoti
         start_px: pelvis(0.0, dy[0]),
         mid_px: pelvis(t_ref, mid_dy),
         gait: GaitPhase {
-            period_frames: period,
-            step_period_frames: step.frames,
-            heel_strike_frame: hs,
-            heel_strikes_frames: heel_strikes,
-            phase_rad,
-            periodicity: step.periodicity,
+            period_frames: gait.period,
+            step_period_frames: gait.step.frames,
+            heel_strike_frame: gait.heel_strike,
+            heel_strikes_frames: gait.heel_strikes,
+            phase_rad: gait.phase_rad,
+            periodicity: gait.step.periodicity,
         },
         oscillation,
         body: BodyEllipses { head, torso },
-        in_view: (f0, f1),
+        in_view: (view.first, view.last),
         per_frame,
         quality: GlobalQuality {
-            template_ncc: evals[ci].cand.template_ncc,
-            candidates: evals.into_iter().map(|e| e.cand).collect(),
-            tracked_frames: used_tracks.len(),
-            track_rms_px: rms,
-            coarse_factor: factor,
+            template_ncc,
+            candidates: screened.evals.into_iter().map(|e| e.cand).collect(),
+            tracked_frames: tracked.used.len(),
+            track_rms_px: tracked.rms,
+            coarse_factor: screened.factor,
         },
         warnings,
-    })
+    }
 }
 
 /// Middle of the frames in which an object at `x0 + u t` is inside `0..width`, clamped to the sequence.
@@ -1368,61 +774,6 @@ fn reference_frame(x0: f64, u: f64, width: usize, n: usize) -> f64 {
         return (last / 2.0).round();
     }
     (0.5 * (lo + hi)).round()
-}
-
-/// Longest run of `true`, as inclusive `(first, last)`.
-fn longest_run(flags: &[bool]) -> Option<(usize, usize)> {
-    let mut best: Option<(usize, usize)> = None;
-    let mut start = None;
-    for (i, &f) in flags.iter().chain(std::iter::once(&false)).enumerate() {
-        match (f, start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                if best.is_none_or(|(a, b)| i - s > b - a + 1) {
-                    best = Some((s, i - 1));
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    best
-}
-
-/// Below this periodicity the autocorrelation peak is barely above the noise of a 2-3 step signal.
-const WEAK_PERIODICITY: f64 = 0.3;
-
-/// Frames whose leg-region edge energy exceeds this multiple of the median are taken to hold another moving
-/// object and are left out of the period search. Measured on 10 synthetic sequences: the walker's own
-/// energy peaks at 1.07-1.29 times its median, with or without a distractor behind; a bigger burst is
-/// something else crossing the feet.
-const ENERGY_BURST: f64 = 1.35;
-
-/// Outer / (inner + outer) edge strength of the lower legs about the body axis `cx` (Fig. 3), and the total.
-fn leg_fraction(e: &Plane<u8>, cx: f64, floor: f64, h: f64, r: &LegRegion) -> (f64, f64) {
-    let (w, hgt) = (e.width() as f64, e.height());
-    let y0 = (floor - r.top * h).max(0.0) as usize;
-    let y1 = ((floor + 0.02 * h).ceil() as usize).min(hgt);
-    let col = |d: f64| (cx + d).clamp(0.0, w) as usize;
-    let (o0, i0, i1, o1) = (
-        col(-r.outer * h),
-        col(-r.inner * h),
-        col(r.inner * h),
-        col(r.outer * h),
-    );
-    let (mut inner, mut outer) = (0u64, 0u64);
-    for y in y0..y1 {
-        let row = e.row(y);
-        let sum = |a: usize, b: usize| row[a..b].iter().map(|&v| u64::from(v)).sum::<u64>();
-        inner += sum(i0, i1);
-        outer += sum(o0, i0) + sum(i1, o1);
-    }
-    let total = (inner + outer) as f64;
-    if inner + outer == 0 {
-        (0.0, 0.0)
-    } else {
-        (outer as f64 / total, total)
-    }
 }
 
 /// Golden-section steps each velocity candidate gets before the walker is chosen (the bracket shrinks to

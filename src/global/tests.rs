@@ -1,3 +1,5 @@
+use super::phase::longest_run;
+use super::track::dot;
 use super::*;
 use crate::preprocess::{moving_edges, PreprocessConfig};
 use crate::synth::test_walker::TestScene;
