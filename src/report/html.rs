@@ -16,36 +16,25 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::prelude::*;
 use thiserror::Error;
 
+use super::charts::{confidence_chart, cycle_chart, draw_err, side_name, time_chart};
+use super::metrics::{self, ankle_offset, cycles, key_frames, Angle};
+pub use super::metrics::{reprojection, JointError};
 use crate::analysis::events::{self, EventKind, Side};
-use crate::body::Leg;
 use crate::capture::GaitSummary;
 use crate::capture::{Capture, FrameRecord, LegRecord};
 use crate::io::plane::Plane;
 use crate::io::{FrameStream, InputConfig, IoError};
-use crate::model::normative::{Band, NormativeCurves};
+use crate::model::normative::NormativeCurves;
 use crate::output::{write_bytes_atomic, OutputError};
 use crate::report::draw::Rgb;
-use crate::report::overlay::{draw_frame, LEFT, RIGHT};
-use crate::rig::{self, joints, RigConfig};
+use crate::report::overlay::draw_frame;
 
-/// Largest number of key-frame overlays on the page.
-const MAX_KEY_FRAMES: usize = 8;
 /// Thumbnails wider than this are scaled down (pixels).
 const THUMB_MAX_WIDTH: u32 = 480;
-/// Samples per normalised gait cycle (0..=100 %).
-const CYCLE_SAMPLES: usize = 101;
-/// Chart size in SVG user units.
-const CHART: (u32, u32) = (640, 320);
 /// A reprojection error below this (pixels) is shown as a pass.
 const REPROJECTION_OK_PX: f64 = 1.0;
-
-const LEFT_C: RGBColor = RGBColor(LEFT[0], LEFT[1], LEFT[2]);
-const RIGHT_C: RGBColor = RGBColor(RIGHT[0], RIGHT[1], RIGHT[2]);
-const PELVIS_C: RGBColor = RGBColor(120, 70, 170);
-const NORM_C: RGBColor = RGBColor(90, 90, 90);
 
 /// A report that cannot be made.
 #[derive(Debug, Error)]
@@ -73,629 +62,6 @@ pub enum ReportError {
     /// The page cannot be written.
     #[error(transparent)]
     Output(#[from] OutputError),
-}
-
-/// Reprojection error of one joint over all frames.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointError {
-    /// Joint name (`pelvis`, `left hip`, ...).
-    pub joint: String,
-    /// Largest distance, pixels.
-    pub max_px: f64,
-    /// Mean distance, pixels.
-    pub mean_px: f64,
-    /// Source frame of the largest distance.
-    pub worst_frame: usize,
-}
-
-/// The exported rig projected through the exported camera, against the capture's 2-D joints: per joint (pelvis,
-/// then hip, knee, ankle and toe tip of the left and right leg) the max and mean distance in pixels.
-///
-/// # Errors
-/// If the capture cannot be rigged (no frames, no scale).
-pub fn reprojection(capture: &Capture) -> Result<Vec<JointError>, rig::RigError> {
-    let rig = rig::build(capture, &RigConfig::default())?;
-    let names = ["hip", "knee", "ankle", "toe"];
-    let mut acc: Vec<(String, f64, f64, usize)> = std::iter::once("pelvis".to_string())
-        .chain(
-            ["left", "right"]
-                .iter()
-                .flat_map(|s| names.iter().map(move |j| format!("{s} {j}"))),
-        )
-        .map(|n| (n, 0.0, 0.0, 0))
-        .collect();
-    let mut n = 0usize;
-    for (k, &index) in rig.motion.frame_indices.iter().enumerate() {
-        let Some(rec) = capture.frame(index as usize) else {
-            continue;
-        };
-        let world = rig.skeleton.world_positions(&rig.motion, k);
-        let transforms = rig.skeleton.world_transforms(&rig.motion, k);
-        let toe_tip = |j: usize| transforms[j].transform_point3(rig.skeleton.tip(j));
-        let mut pairs = vec![(world[joints::PELVIS], rec.pelvis_px)];
-        for (base, leg) in [
-            (joints::LEG_L, &rec.legs.left),
-            (joints::LEG_R, &rec.legs.right),
-        ] {
-            let j = &leg.joints_px;
-            pairs.extend([
-                (world[base], j.hip),
-                (world[base + 1], j.knee),
-                (world[base + 2], j.ankle),
-                (toe_tip(base + 3), j.toe),
-            ]);
-        }
-        for (a, (w, want)) in acc.iter_mut().zip(pairs) {
-            let p = rig.camera.project(w);
-            let d = (f64::from(p.x) - want[0]).hypot(f64::from(p.y) - want[1]);
-            a.2 += d;
-            if d > a.1 {
-                a.1 = d;
-                a.3 = index as usize;
-            }
-        }
-        n += 1;
-    }
-    Ok(acc
-        .into_iter()
-        .map(|(joint, max_px, sum, worst_frame)| JointError {
-            joint,
-            max_px,
-            mean_px: sum / n.max(1) as f64,
-            worst_frame,
-        })
-        .collect())
-}
-
-/// One leg's (or the pelvis's) angle series.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Angle {
-    Hip,
-    Knee,
-    Ankle,
-    Pelvis,
-}
-
-impl Angle {
-    const ALL: [Angle; 4] = [Angle::Hip, Angle::Knee, Angle::Ankle, Angle::Pelvis];
-
-    fn title(self) -> &'static str {
-        match self {
-            Angle::Hip => "Hip (thigh to vertical)",
-            Angle::Knee => "Knee flexion",
-            Angle::Ankle => "Ankle dorsiflexion",
-            Angle::Pelvis => "Pelvic rotation",
-        }
-    }
-
-    fn band(self, n: &NormativeCurves) -> &Band {
-        match self {
-            Angle::Hip => &n.hip,
-            Angle::Knee => &n.knee,
-            Angle::Ankle => &n.ankle,
-            Angle::Pelvis => &n.pelvis_rotation,
-        }
-    }
-
-    /// The value for `side` in frame `f` (pelvis: ipsilateral side forward positive).
-    fn value(self, f: &FrameRecord, side: Side) -> f64 {
-        let l = leg(f, side);
-        match self {
-            Angle::Hip => l.hip_deg,
-            Angle::Knee => l.knee_deg,
-            Angle::Ankle => l.ankle_deg,
-            Angle::Pelvis => match side {
-                Side::Right => f.pelvis_rotation_deg,
-                Side::Left => -f.pelvis_rotation_deg,
-            },
-        }
-    }
-}
-
-fn leg(f: &FrameRecord, side: Side) -> &LegRecord {
-    &f.legs[Leg::from(side)]
-}
-
-fn side_name(side: Side) -> &'static str {
-    match side {
-        Side::Left => "left",
-        Side::Right => "right",
-    }
-}
-
-fn side_colour(side: Side) -> RGBColor {
-    match side {
-        Side::Left => LEFT_C,
-        Side::Right => RIGHT_C,
-    }
-}
-
-/// One gait cycle of one leg, heel strike to heel strike, resampled over 0..=100 %.
-struct Cycle {
-    side: Side,
-    start: f64,
-    end: f64,
-    /// Per [`Angle::ALL`], [`CYCLE_SAMPLES`] values.
-    values: [Vec<f64>; 4],
-}
-
-/// `value` at fractional frame `t`, linear between captured frames; `None` across a gap.
-fn sample_at(capture: &Capture, t: f64, value: impl Fn(&FrameRecord) -> f64) -> Option<f64> {
-    if t < 0.0 {
-        return None;
-    }
-    let i = t.floor() as usize;
-    let u = t - i as f64;
-    let a = capture.frame(i)?;
-    if u < 1e-9 {
-        return Some(value(a));
-    }
-    let b = capture.frame(i + 1)?;
-    Some(value(a) + (value(b) - value(a)) * u)
-}
-
-fn cycles(capture: &Capture, events: &[events::Event]) -> Vec<Cycle> {
-    let period = capture.subject.gait_period_frames;
-    let mut out = Vec::new();
-    for side in [Side::Left, Side::Right] {
-        let strikes: Vec<f64> = events
-            .iter()
-            .filter(|e| e.kind == EventKind::HeelStrike && e.side == side)
-            .map(|e| e.frame)
-            .collect();
-        for w in strikes.windows(2) {
-            let (start, end) = (w[0], w[1]);
-            if period > 0.0 && !(0.6 * period..=1.5 * period).contains(&(end - start)) {
-                continue;
-            }
-            let mut values: [Vec<f64>; 4] = Default::default();
-            let ok = Angle::ALL.iter().zip(values.iter_mut()).all(|(a, v)| {
-                (0..CYCLE_SAMPLES).all(|k| {
-                    let t = start + (end - start) * k as f64 / (CYCLE_SAMPLES - 1) as f64;
-                    sample_at(capture, t, |f| a.value(f, side)).map(|x| v.push(x)) == Some(())
-                })
-            });
-            if ok {
-                out.push(Cycle {
-                    side,
-                    start,
-                    end,
-                    values,
-                });
-            }
-        }
-    }
-    out
-}
-
-/// The constant the image-plane ankle angle is shifted by (degrees) to compare it with the clinical normative
-/// ankle: its mean over the whole cycles (or all frames when there are none) minus the normative mean.
-fn ankle_offset(capture: &Capture, cycles: &[Cycle], norm: &NormativeCurves) -> f64 {
-    let idx = 2; // Angle::Ankle in Angle::ALL
-    let (sum, n) = if cycles.is_empty() {
-        capture.per_frame.iter().fold((0.0, 0usize), |(s, n), f| {
-            (s + f.legs.left.ankle_deg + f.legs.right.ankle_deg, n + 2)
-        })
-    } else {
-        cycles.iter().fold((0.0, 0usize), |(s, n), c| {
-            let v = &c.values[idx][..CYCLE_SAMPLES - 1];
-            (s + v.iter().sum::<f64>(), n + v.len())
-        })
-    };
-    if n == 0 {
-        return 0.0;
-    }
-    sum / n as f64 - norm.ankle.mean.mean()
-}
-
-/// A line on a chart: one or more unconnected runs of points.
-struct Line {
-    label: String,
-    colour: RGBColor,
-    width: u32,
-    opacity: f64,
-    runs: Vec<Vec<(f64, f64)>>,
-}
-
-/// One leg's curve over time, in that leg's colour.
-fn leg_line(side: Side, runs: Vec<Vec<(f64, f64)>>) -> Line {
-    Line {
-        label: format!("{} leg", side_name(side)),
-        colour: side_colour(side),
-        width: 2,
-        opacity: 1.0,
-        runs,
-    }
-}
-
-/// A vertical event marker.
-struct Marker {
-    x: f64,
-    colour: RGBColor,
-}
-
-/// A normative band: (x, mean, sd) points and its legend label.
-type BandPoints = (Vec<(f64, f64, f64)>, String);
-
-struct Chart<'a> {
-    title: &'a str,
-    x_desc: &'a str,
-    y_desc: &'a str,
-    x_range: (f64, f64),
-    /// Fixed y range, or fitted to the data.
-    y_range: Option<(f64, f64)>,
-    /// Decimals of the y tick labels.
-    y_prec: usize,
-    /// (x, mean, sd) and legend label.
-    band: Option<BandPoints>,
-    lines: Vec<Line>,
-    markers: Vec<Marker>,
-    /// Where the legend goes.
-    legend: SeriesLabelPosition,
-}
-
-fn draw_err(e: impl std::fmt::Display) -> ReportError {
-    ReportError::Draw(e.to_string())
-}
-
-impl Chart<'_> {
-    fn fitted_y(&self) -> (f64, f64) {
-        if let Some(r) = self.y_range {
-            return r;
-        }
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        for l in &self.lines {
-            for &(_, y) in l.runs.iter().flatten() {
-                lo = lo.min(y);
-                hi = hi.max(y);
-            }
-        }
-        if let Some((b, _)) = &self.band {
-            for &(_, m, s) in b {
-                lo = lo.min(m - s);
-                hi = hi.max(m + s);
-            }
-        }
-        if !(lo.is_finite() && hi.is_finite()) {
-            return (-1.0, 1.0);
-        }
-        let pad = ((hi - lo) * 0.08).max(1.0);
-        // Headroom above the data for the legend box (about 16 px per entry of a 230 px plot).
-        let entries = self.lines.iter().filter(|l| !l.label.is_empty()).count()
-            + if self.band.is_some() { 2 } else { 0 };
-        let room = (hi - lo + 2.0 * pad) * (0.08 * entries as f64 + 0.06);
-        (lo - pad, hi + pad + room)
-    }
-
-    fn svg(&self) -> Result<String, ReportError> {
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, CHART).into_drawing_area();
-            root.fill(&WHITE).map_err(draw_err)?;
-            let (y0, y1) = self.fitted_y();
-            let mut chart = ChartBuilder::on(&root)
-                .caption(self.title, ("sans-serif", 20).into_font().color(&BLACK))
-                .margin(12)
-                .margin_right(22)
-                .x_label_area_size(42)
-                .y_label_area_size(56)
-                .build_cartesian_2d(self.x_range.0..self.x_range.1, y0..y1)
-                .map_err(draw_err)?;
-            chart
-                .configure_mesh()
-                .x_desc(self.x_desc)
-                .y_desc(self.y_desc)
-                .label_style(("sans-serif", 13))
-                .axis_desc_style(("sans-serif", 14))
-                .max_light_lines(1)
-                .light_line_style(RGBColor(245, 245, 245))
-                .bold_line_style(RGBColor(222, 222, 222))
-                .x_label_formatter(&|x| {
-                    if x.fract().abs() < 1e-9 {
-                        format!("{x:.0}")
-                    } else {
-                        format!("{x:.1}")
-                    }
-                })
-                .y_label_formatter(&|y| format!("{y:.prec$}", prec = self.y_prec))
-                .draw()
-                .map_err(draw_err)?;
-            if let Some((band, label)) = &self.band {
-                let mut poly: Vec<(f64, f64)> = band.iter().map(|&(x, m, s)| (x, m + s)).collect();
-                poly.extend(band.iter().rev().map(|&(x, m, s)| (x, m - s)));
-                chart
-                    .draw_series(std::iter::once(Polygon::new(
-                        poly,
-                        NORM_C.mix(0.18).filled(),
-                    )))
-                    .map_err(draw_err)?
-                    .label(format!("{label} ±1 SD"))
-                    .legend(|(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 22, y + 6)], NORM_C.mix(0.25).filled())
-                    });
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        band.iter().map(|&(x, m, _)| (x, m)),
-                        6,
-                        4,
-                        NORM_C.stroke_width(2),
-                    ))
-                    .map_err(draw_err)?
-                    .label(format!("{label} mean"))
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 22, y)], NORM_C.stroke_width(2))
-                    });
-            }
-            for m in &self.markers {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        [(m.x, y0), (m.x, y1)],
-                        3,
-                        3,
-                        m.colour.mix(0.55).stroke_width(1),
-                    ))
-                    .map_err(draw_err)?;
-            }
-            for line in &self.lines {
-                let style = line.colour.mix(line.opacity).stroke_width(line.width);
-                let mut labelled = false;
-                for run in &line.runs {
-                    let series = chart
-                        .draw_series(LineSeries::new(run.iter().copied(), style))
-                        .map_err(draw_err)?;
-                    if !labelled && !line.label.is_empty() {
-                        series.label(line.label.clone()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 22, y)], style)
-                        });
-                        labelled = true;
-                    }
-                }
-            }
-            chart
-                .configure_series_labels()
-                .position(self.legend.clone())
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(200, 200, 200))
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(draw_err)?;
-            root.present().map_err(draw_err)?;
-        }
-        Ok(out)
-    }
-}
-
-/// Runs of consecutive captured frames as (time s, value) points.
-fn time_runs(capture: &Capture, value: impl Fn(&FrameRecord) -> f64) -> Vec<Vec<(f64, f64)>> {
-    let fps = capture.source.fps.max(1e-9);
-    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut last: Option<usize> = None;
-    for f in &capture.per_frame {
-        if last.is_none_or(|l| f.index != l + 1) {
-            runs.push(Vec::new());
-        }
-        if let Some(r) = runs.last_mut() {
-            r.push((f.index as f64 / fps, value(f)));
-        }
-        last = Some(f.index);
-    }
-    runs
-}
-
-fn time_range(capture: &Capture) -> (f64, f64) {
-    let fps = capture.source.fps.max(1e-9);
-    let a = capture.per_frame.first().map_or(0, |f| f.index) as f64 / fps;
-    let b = capture.per_frame.last().map_or(1, |f| f.index) as f64 / fps;
-    if b > a {
-        (a, b)
-    } else {
-        (a, a + 1.0 / fps)
-    }
-}
-
-fn strike_markers(capture: &Capture, events: &[events::Event]) -> Vec<Marker> {
-    let fps = capture.source.fps.max(1e-9);
-    events
-        .iter()
-        .filter(|e| e.kind == EventKind::HeelStrike)
-        .map(|e| Marker {
-            x: e.frame / fps,
-            colour: side_colour(e.side),
-        })
-        .collect()
-}
-
-fn time_chart(
-    capture: &Capture,
-    events: &[events::Event],
-    angle: Angle,
-    ankle_offset: f64,
-) -> Result<String, ReportError> {
-    let lines = if angle == Angle::Pelvis {
-        vec![Line {
-            label: "pelvis (right hip forward +)".into(),
-            colour: PELVIS_C,
-            width: 2,
-            opacity: 1.0,
-            runs: time_runs(capture, |f| f.pelvis_rotation_deg),
-        }]
-    } else {
-        [Side::Left, Side::Right]
-            .into_iter()
-            .map(|side| {
-                let runs = time_runs(capture, |f| {
-                    let v = angle.value(f, side);
-                    if angle == Angle::Ankle {
-                        v - ankle_offset
-                    } else {
-                        v
-                    }
-                });
-                leg_line(side, runs)
-            })
-            .collect()
-    };
-    let title = format!("{} over time", angle.title());
-    Chart {
-        title: &title,
-        x_desc: "time (s); dashed: heel strikes",
-        y_desc: "angle (deg)",
-        x_range: time_range(capture),
-        y_range: None,
-        y_prec: 0,
-        band: None,
-        lines,
-        markers: strike_markers(capture, events),
-        legend: SeriesLabelPosition::UpperRight,
-    }
-    .svg()
-}
-
-fn cycle_chart(
-    cycles: &[Cycle],
-    norm: &NormativeCurves,
-    angle: Angle,
-    ankle_offset: f64,
-) -> Result<String, ReportError> {
-    let k = Angle::ALL.iter().position(|a| *a == angle).expect("in ALL");
-    let band = angle.band(norm);
-    let band_pts: Vec<(f64, f64, f64)> = (0..CYCLE_SAMPLES)
-        .map(|i| {
-            let p = i as f64 / (CYCLE_SAMPLES - 1) as f64;
-            let ph = p.min(1.0 - 1e-12);
-            (100.0 * p, band.mean.sample(ph), band.sd.sample(ph))
-        })
-        .collect();
-    let shift = if angle == Angle::Ankle {
-        ankle_offset
-    } else {
-        0.0
-    };
-    let pct = |i: usize| 100.0 * i as f64 / (CYCLE_SAMPLES - 1) as f64;
-    let mut lines = Vec::new();
-    for side in [Side::Left, Side::Right] {
-        let mine: Vec<&Cycle> = cycles.iter().filter(|c| c.side == side).collect();
-        if mine.is_empty() {
-            continue;
-        }
-        let runs: Vec<Vec<(f64, f64)>> = mine
-            .iter()
-            .map(|c| {
-                c.values[k]
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (pct(i), v - shift))
-                    .collect()
-            })
-            .collect();
-        let mean: Vec<(f64, f64)> = (0..CYCLE_SAMPLES)
-            .map(|i| {
-                let s: f64 = mine.iter().map(|c| c.values[k][i] - shift).sum();
-                (pct(i), s / mine.len() as f64)
-            })
-            .collect();
-        if mine.len() > 1 {
-            lines.push(Line {
-                label: String::new(),
-                colour: side_colour(side),
-                width: 1,
-                opacity: 0.35,
-                runs,
-            });
-        }
-        lines.push(Line {
-            label: format!(
-                "{} leg, mean of {} cycle{}",
-                side_name(side),
-                mine.len(),
-                if mine.len() == 1 { "" } else { "s" }
-            ),
-            colour: side_colour(side),
-            width: 3,
-            opacity: 1.0,
-            runs: vec![mean],
-        });
-    }
-    let title = format!("{} over the gait cycle", angle.title());
-    Chart {
-        title: &title,
-        x_desc: "gait cycle (% from heel strike)",
-        y_desc: "angle (deg)",
-        x_range: (0.0, 100.0),
-        y_range: None,
-        y_prec: 0,
-        band: Some((band_pts, "normative".into())),
-        lines,
-        markers: Vec::new(),
-        legend: SeriesLabelPosition::UpperRight,
-    }
-    .svg()
-}
-
-fn confidence_chart(capture: &Capture, events: &[events::Event]) -> Result<String, ReportError> {
-    let lines = [Side::Left, Side::Right]
-        .into_iter()
-        .map(|side| leg_line(side, time_runs(capture, |f| leg(f, side).confidence)))
-        .collect();
-    Chart {
-        title: "Confidence per leg",
-        x_desc: "time (s); dashed: heel strikes",
-        y_desc: "confidence (0..1)",
-        x_range: time_range(capture),
-        y_range: Some((0.0, 1.05)),
-        y_prec: 1,
-        band: None,
-        lines,
-        markers: strike_markers(capture, events),
-        legend: SeriesLabelPosition::LowerRight,
-    }
-    .svg()
-}
-
-/// A key frame to show: source index and caption.
-struct Key {
-    index: usize,
-    caption: String,
-}
-
-fn key_frames(capture: &Capture, events: &[events::Event]) -> Vec<Key> {
-    let fps = capture.source.fps.max(1e-9);
-    let mut keys: Vec<Key> = Vec::new();
-    for e in events.iter().filter(|e| e.kind == EventKind::HeelStrike) {
-        let index = e.frame.round().max(0.0) as usize;
-        if capture.frame(index).is_none() || keys.iter().any(|k| k.index == index) {
-            continue;
-        }
-        keys.push(Key {
-            index,
-            caption: format!(
-                "frame {index} · {} heel strike · {:.2} s",
-                side_name(e.side),
-                e.frame / fps
-            ),
-        });
-    }
-    if keys.is_empty() {
-        // No heel strike found (a short clip): first, middle and last captured frames.
-        let n = capture.per_frame.len();
-        let mut picks: Vec<usize> = [0, n / 2, n.saturating_sub(1)]
-            .into_iter()
-            .filter(|&i| i < n)
-            .map(|i| capture.per_frame[i].index)
-            .collect();
-        picks.dedup();
-        keys = picks
-            .into_iter()
-            .map(|index| Key {
-                index,
-                caption: format!("frame {index} (no heel strike detected)"),
-            })
-            .collect();
-    }
-    keys.sort_by_key(|k| k.index);
-    keys.truncate(MAX_KEY_FRAMES);
-    keys
 }
 
 /// Decodes only the frames in `wanted` (colour), from a frame folder or a video.
@@ -920,11 +286,25 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
     let events = events::detect(capture);
     let cycles = cycles(capture, &events);
     let offset = ankle_offset(capture, &cycles, &norm);
-    let gait = capture.extras.gait.as_ref();
-    let num = |f: fn(&GaitSummary) -> f64| gait.map(f);
-    let fps = capture.source.fps;
-
     let mut h = String::with_capacity(1 << 20);
+    head(&mut h, capture, frames);
+    gait_section(&mut h, capture, &events);
+    warnings_section(&mut h, capture);
+    reprojection_section(&mut h, capture);
+    chart_sections(&mut h, capture, &events, (&cycles, &norm, offset))?;
+    frames_section(&mut h, capture, &events, frames)?;
+    let _ = write!(
+        h,
+        "</main>\n<footer>Generated by {} from capture format {} v{}. Self-contained: no external resources.</footer>\n</body>\n</html>\n",
+        esc(capture.extras.generator.as_deref().unwrap_or("gaitcap")),
+        esc(&capture.format),
+        capture.version
+    );
+    Ok(h)
+}
+
+/// The page's head, style and header line.
+fn head(h: &mut String, capture: &Capture, frames: &Path) {
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
     h.push_str("<title>gaitcap report</title>\n<style>");
@@ -943,18 +323,24 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         capture.source.frames,
         capture.source.width,
         capture.source.height,
-        fps,
+        capture.source.fps,
         esc(capture.extras.generator.as_deref().unwrap_or("gaitcap")),
     );
+}
 
+/// Gait parameters, the near leg and the heel strikes.
+fn gait_section(h: &mut String, capture: &Capture, events: &[events::Event]) {
+    let gait = capture.extras.gait.as_ref();
+    let num = |f: fn(&GaitSummary) -> f64| gait.map(f);
+    let fps = capture.source.fps;
     // Gait parameters.
     h.push_str("<section id=\"gait\"><h2>Gait parameters</h2><div class=\"stats\">");
     let s = &capture.subject;
     let dir = gait.map_or(s.direction, |g| g.direction);
-    stat(&mut h, dir.label(), "walking direction");
+    stat(h, dir.label(), "walking direction");
     let period_s = num(|g| g.period_s).unwrap_or(s.gait_period_frames / fps.max(1e-9));
     stat(
-        &mut h,
+        h,
         &format!("{period_s:.3} s"),
         &format!("gait period ({:.2} frames)", s.gait_period_frames),
     );
@@ -962,29 +348,25 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.prec$} {unit}"))
     };
     stat(
-        &mut h,
+        h,
         &fmt(num(|g| g.cadence_steps_per_min), "steps/min", 1),
         "cadence",
     );
-    stat(&mut h, &fmt(num(|g| g.stride_m), "m", 3), "stride length");
-    stat(&mut h, &fmt(num(|g| g.step_m), "m", 3), "step length");
+    stat(h, &fmt(num(|g| g.stride_m), "m", 3), "stride length");
+    stat(h, &fmt(num(|g| g.step_m), "m", 3), "step length");
+    stat(h, &fmt(num(|g| g.speed_m_per_s), "m/s", 3), "walking speed");
     stat(
-        &mut h,
-        &fmt(num(|g| g.speed_m_per_s), "m/s", 3),
-        "walking speed",
-    );
-    stat(
-        &mut h,
+        h,
         &format!("{:.2} m", s.height_m),
         "walker height (sets the scale)",
     );
     stat(
-        &mut h,
+        h,
         &format!("{:.1} px", s.height_px),
         "walker height in the image",
     );
     if let Some(near) = capture.extras.near_leg {
-        stat(&mut h, near.name(), "leg nearer the camera");
+        stat(h, near.name(), "leg nearer the camera");
     }
     let strikes = |side: Side| {
         events
@@ -1001,7 +383,10 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         esc(&strikes(Side::Right).join(", ")),
     );
     h.push_str("</section>\n");
+}
 
+/// The capture's warnings.
+fn warnings_section(h: &mut String, capture: &Capture) {
     // Warnings.
     h.push_str("<section id=\"warnings\"><h2>Warnings</h2>");
     let warnings = capture.extras.warnings();
@@ -1015,7 +400,10 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         h.push_str("</ul>");
     }
     h.push_str("</section>\n");
+}
 
+/// The exports' reprojection accuracy.
+fn reprojection_section(h: &mut String, capture: &Capture) {
     // Reprojection.
     h.push_str("<section id=\"reprojection\"><h2>Reprojection accuracy of the exports</h2>");
     match reprojection(capture) {
@@ -1053,7 +441,15 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         }
     }
     h.push_str("</section>\n");
+}
 
+/// Angles over time and over the gait cycle, and confidence.
+fn chart_sections(
+    h: &mut String,
+    capture: &Capture,
+    events: &[events::Event],
+    (cycles, norm, offset): (&[metrics::Cycle], &NormativeCurves, f64),
+) -> Result<(), ReportError> {
     // Curves over time.
     h.push_str("<section id=\"time\"><h2>Joint angles over time</h2>");
     let _ = write!(
@@ -1061,7 +457,7 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         "<p class=\"note\">Sagittal angles in degrees as defined in docs/conventions.md (flexion positive). <span class=\"key\" style=\"background:var(--left)\"></span>left leg, <span class=\"key\" style=\"background:var(--right)\"></span>right leg; dashed verticals mark heel strikes. The ankle is shown with a constant {offset:+.1}° removed (see below).</p><div class=\"grid\">"
     );
     for a in Angle::ALL {
-        h.push_str(&time_chart(capture, &events, a, offset)?);
+        h.push_str(&time_chart(capture, events, a, offset)?);
     }
     h.push_str("</div></section>\n");
 
@@ -1080,17 +476,27 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         if spans.is_empty() { String::new() } else { format!(": frames {}", esc(&spans.join(", "))) }
     );
     for a in Angle::ALL {
-        h.push_str(&cycle_chart(&cycles, &norm, a, offset)?);
+        h.push_str(&cycle_chart(cycles, norm, a, offset)?);
     }
     h.push_str("</div></section>\n");
 
     // Confidence.
     h.push_str("<section id=\"confidence\"><h2>Confidence</h2><p class=\"note\">Per-leg confidence in [0, 1]: low where the leg is occluded or its edge evidence is weak.</p><div class=\"grid\">");
-    h.push_str(&confidence_chart(capture, &events)?);
+    h.push_str(&confidence_chart(capture, events)?);
     h.push_str("</div></section>\n");
 
+    Ok(())
+}
+
+/// The key frames drawn over their source frames.
+fn frames_section(
+    h: &mut String,
+    capture: &Capture,
+    events: &[events::Event],
+    frames: &Path,
+) -> Result<(), ReportError> {
     // Key frames.
-    let keys = key_frames(capture, &events);
+    let keys = key_frames(capture, events);
     let wanted: Vec<usize> = keys.iter().map(|k| k.index).collect();
     let decoded = read_frames(frames, capture, &wanted)?;
     h.push_str("<section id=\"frames\"><h2>Key frames</h2><p class=\"note\">The capture drawn over the source frames at the heel strikes: leg contours (<span class=\"key\" style=\"background:var(--left)\"></span>left, <span class=\"key\" style=\"background:var(--right)\"></span>right), body outline (green), skeleton (yellow), cropped around the walker.</p><div class=\"thumbs\">");
@@ -1118,14 +524,7 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
         );
     }
     h.push_str("</div></section>\n");
-    let _ = write!(
-        h,
-        "</main>\n<footer>Generated by {} from capture format {} v{}. Self-contained: no external resources.</footer>\n</body>\n</html>\n",
-        esc(capture.extras.generator.as_deref().unwrap_or("gaitcap")),
-        esc(&capture.format),
-        capture.version
-    );
-    Ok(h)
+    Ok(())
 }
 
 /// Writes the report of `capture` to `path` atomically (see [`render`]).
@@ -1142,6 +541,7 @@ pub fn write(path: &Path, capture: &Capture, frames: &Path) -> Result<(), Report
 mod tests {
     use super::*;
     use crate::body::Direction;
+    use crate::report::metrics::CYCLE_SAMPLES;
     use crate::rig::fixture::normative_capture;
 
     #[test]
