@@ -273,17 +273,7 @@ pub(super) fn build(
     if let Some(c) = camera {
         c.validate()?;
     }
-    let joints = skeleton.joints();
-    let align: Vec<DQuat> = if options.align_bones {
-        bone_alignment(skeleton).into_iter().map(dquat).collect()
-    } else {
-        vec![DQuat::IDENTITY; joints.len()]
-    };
-    let parent_align = |i: usize| joints[i].parent.map_or(DQuat::IDENTITY, |p| align[p]);
-    // Node-local rotation of joint i for a full local rotation q.
-    let node_rotation =
-        |i: usize, q: Quat| parent_align(i).inverse() * dquat(q).normalize() * align[i];
-
+    let align = Alignment::new(skeleton, options);
     let mut b = Builder {
         root: json::Root {
             asset: json::Asset {
@@ -295,15 +285,75 @@ pub(super) fn build(
         },
         bin: Vec::new(),
     };
+    joint_nodes(&mut b, &align);
+    let skin = skin(&mut b, &align);
+    let mut scene_nodes = vec![Index::new(0)];
+    if options.stick_figure {
+        scene_nodes.extend(stick_figure(&mut b, skeleton, options, skin));
+    }
+    if let Some(camera) = camera {
+        scene_nodes.push(camera_node(&mut b, camera)?);
+    }
+    animation(&mut b, &align, motion, options)?;
+    while !b.bin.len().is_multiple_of(4) {
+        b.bin.push(0);
+    }
+    b.root.push(json::Buffer {
+        byte_length: USize64::from(b.bin.len()),
+        name: None,
+        uri: bin_uri.map(str::to_string),
+        extensions: None,
+        extras: Default::default(),
+    });
+    let scene = b.root.push(json::Scene {
+        name: Some("gaitcap".to_string()),
+        nodes: scene_nodes,
+        extensions: None,
+        extras: Default::default(),
+    });
+    b.root.scene = Some(scene);
+    Ok((b.root, b.bin))
+}
 
-    // Joint nodes: node i is joint i.
+/// The joints' frames as written: with `align_bones`, each turned so that its bone runs along +Y.
+struct Alignment<'a> {
+    skeleton: &'a Skeleton,
+    align: Vec<DQuat>,
+}
+
+impl<'a> Alignment<'a> {
+    fn new(skeleton: &'a Skeleton, options: &GltfOptions) -> Self {
+        let align: Vec<DQuat> = if options.align_bones {
+            bone_alignment(skeleton).into_iter().map(dquat).collect()
+        } else {
+            vec![DQuat::IDENTITY; skeleton.len()]
+        };
+        Self { skeleton, align }
+    }
+
+    fn parent_align(&self, i: usize) -> DQuat {
+        self.skeleton.joints()[i]
+            .parent
+            .map_or(DQuat::IDENTITY, |p| self.align[p])
+    }
+
+    /// Node-local rotation of joint i for a full local rotation q.
+    fn node_rotation(&self, i: usize, q: Quat) -> DQuat {
+        self.parent_align(i).inverse() * dquat(q).normalize() * self.align[i]
+    }
+}
+
+/// Joint nodes: node i is joint i.
+fn joint_nodes(b: &mut Builder, align: &Alignment<'_>) {
+    let skeleton = align.skeleton;
+    let joints = skeleton.joints();
     for (i, joint) in joints.iter().enumerate() {
         let children: Vec<Index<json::Node>> = skeleton
             .children(i)
             .into_iter()
             .map(|c| Index::new(c as u32))
             .collect();
-        let translation = parent_align(i).inverse() * dvec3(joint.offset_m);
+        let translation = align.parent_align(i).inverse() * dvec3(joint.offset_m);
         b.root.push(json::Node {
             name: Some(joint.name.clone()),
             children: (!children.is_empty()).then_some(children),
@@ -313,13 +363,16 @@ pub(super) fn build(
                 translation.z as f32,
             ]),
             rotation: Some(json::scene::UnitQuaternion(quat_array(to_quat(
-                node_rotation(i, joint.rest_rotation),
+                align.node_rotation(i, joint.rest_rotation),
             )))),
             ..Default::default()
         });
     }
+}
 
-    // Skin: inverse bind matrices of the (aligned) rest frames.
+/// The skin: inverse bind matrices of the (aligned) rest frames.
+fn skin(b: &mut Builder, align: &Alignment<'_>) -> Index<json::Skin> {
+    let joints = align.skeleton.joints();
     let mut world: Vec<DMat4> = Vec::with_capacity(joints.len());
     for joint in joints {
         let local =
@@ -329,7 +382,7 @@ pub(super) fn build(
     }
     let ibm: Vec<f32> = world
         .iter()
-        .zip(&align)
+        .zip(&align.align)
         .flat_map(|(w, a)| {
             (*w * DMat4::from_quat(*a))
                 .inverse()
@@ -338,146 +391,162 @@ pub(super) fn build(
         })
         .collect();
     let ibm = b.floats(&ibm, json::accessor::Type::Mat4, false, None);
-    let skin = b.root.push(json::Skin {
+    b.root.push(json::Skin {
         inverse_bind_matrices: Some(ibm),
         joints: (0..joints.len() as u32).map(Index::new).collect(),
         name: Some("skeleton".to_string()),
         skeleton: Some(Index::new(0)),
         extensions: None,
         extras: Default::default(),
-    });
+    })
+}
 
-    let mut scene_nodes = vec![Index::new(0)];
-
-    if options.stick_figure {
-        let mesh = StickMesh::build(skeleton, options.bone_radius_m);
-        if !mesh.positions.is_empty() {
-            let positions: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
-            let position = b.floats(
-                &positions,
-                json::accessor::Type::Vec3,
-                true,
-                Some(json::buffer::Target::ArrayBuffer),
-            );
-            let joint_bytes: Vec<u8> = mesh
-                .joints
-                .iter()
-                .flat_map(|&j| [j, 0, 0, 0])
-                .flat_map(u16::to_le_bytes)
-                .collect();
-            let joints_0 = b.accessor(
-                &joint_bytes,
-                mesh.joints.len(),
-                Layout {
-                    component: json::accessor::ComponentType::U16,
-                    kind: json::accessor::Type::Vec4,
-                    target: Some(json::buffer::Target::ArrayBuffer),
-                    bounds: None,
-                },
-            );
-            let weights: Vec<f32> = mesh
-                .joints
-                .iter()
-                .flat_map(|_| [1.0, 0.0, 0.0, 0.0])
-                .collect();
-            let weights_0 = b.floats(
-                &weights,
-                json::accessor::Type::Vec4,
-                false,
-                Some(json::buffer::Target::ArrayBuffer),
-            );
-            let triangles = mesh.triangles();
-            let index_bytes: Vec<u8> = triangles.iter().flat_map(|i| i.to_le_bytes()).collect();
-            let indices = b.accessor(
-                &index_bytes,
-                triangles.len(),
-                Layout {
-                    component: json::accessor::ComponentType::U32,
-                    kind: json::accessor::Type::Scalar,
-                    target: Some(json::buffer::Target::ElementArrayBuffer),
-                    bounds: None,
-                },
-            );
-            let attributes = BTreeMap::from([
-                (Checked::Valid(json::mesh::Semantic::Positions), position),
-                (Checked::Valid(json::mesh::Semantic::Joints(0)), joints_0),
-                (Checked::Valid(json::mesh::Semantic::Weights(0)), weights_0),
-            ]);
-            let mesh = b.root.push(json::Mesh {
-                name: Some("stick_figure".to_string()),
-                primitives: vec![json::mesh::Primitive {
-                    attributes,
-                    extensions: None,
-                    extras: Default::default(),
-                    indices: Some(indices),
-                    material: None,
-                    mode: Checked::Valid(json::mesh::Mode::Triangles),
-                    targets: None,
-                }],
-                weights: None,
+/// The stick-figure mesh bound to the skin, as a scene node (none for a skeleton without bones).
+fn stick_figure(
+    b: &mut Builder,
+    skeleton: &Skeleton,
+    options: &GltfOptions,
+    skin: Index<json::Skin>,
+) -> Option<Index<json::Node>> {
+    let mesh = StickMesh::build(skeleton, options.bone_radius_m);
+    if mesh.positions.is_empty() {
+        return None;
+    }
+    {
+        let positions: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
+        let position = b.floats(
+            &positions,
+            json::accessor::Type::Vec3,
+            true,
+            Some(json::buffer::Target::ArrayBuffer),
+        );
+        let joint_bytes: Vec<u8> = mesh
+            .joints
+            .iter()
+            .flat_map(|&j| [j, 0, 0, 0])
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        let joints_0 = b.accessor(
+            &joint_bytes,
+            mesh.joints.len(),
+            Layout {
+                component: json::accessor::ComponentType::U16,
+                kind: json::accessor::Type::Vec4,
+                target: Some(json::buffer::Target::ArrayBuffer),
+                bounds: None,
+            },
+        );
+        let weights: Vec<f32> = mesh
+            .joints
+            .iter()
+            .flat_map(|_| [1.0, 0.0, 0.0, 0.0])
+            .collect();
+        let weights_0 = b.floats(
+            &weights,
+            json::accessor::Type::Vec4,
+            false,
+            Some(json::buffer::Target::ArrayBuffer),
+        );
+        let triangles = mesh.triangles();
+        let index_bytes: Vec<u8> = triangles.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let indices = b.accessor(
+            &index_bytes,
+            triangles.len(),
+            Layout {
+                component: json::accessor::ComponentType::U32,
+                kind: json::accessor::Type::Scalar,
+                target: Some(json::buffer::Target::ElementArrayBuffer),
+                bounds: None,
+            },
+        );
+        let attributes = BTreeMap::from([
+            (Checked::Valid(json::mesh::Semantic::Positions), position),
+            (Checked::Valid(json::mesh::Semantic::Joints(0)), joints_0),
+            (Checked::Valid(json::mesh::Semantic::Weights(0)), weights_0),
+        ]);
+        let mesh = b.root.push(json::Mesh {
+            name: Some("stick_figure".to_string()),
+            primitives: vec![json::mesh::Primitive {
+                attributes,
                 extensions: None,
                 extras: Default::default(),
-            });
-            scene_nodes.push(b.root.push(json::Node {
-                name: Some("stick_figure".to_string()),
-                mesh: Some(mesh),
-                skin: Some(skin),
-                ..Default::default()
-            }));
-        }
+                indices: Some(indices),
+                material: None,
+                mode: Checked::Valid(json::mesh::Mode::Triangles),
+                targets: None,
+            }],
+            weights: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+        Some(b.root.push(json::Node {
+            name: Some("stick_figure".to_string()),
+            mesh: Some(mesh),
+            skin: Some(skin),
+            ..Default::default()
+        }))
     }
+}
 
-    if let Some(camera) = camera {
-        let (type_, orthographic, perspective) = match camera.projection {
-            Projection::Orthographic { .. } => {
-                let (xmag, ymag) = camera.ortho_half_extent_m().unwrap_or((1.0, 1.0));
-                (
-                    json::camera::Type::Orthographic,
-                    Some(json::camera::Orthographic {
-                        xmag: xmag as f32,
-                        ymag: ymag as f32,
-                        zfar: camera.zfar as f32,
-                        znear: camera.znear as f32,
-                        extensions: None,
-                        extras: Default::default(),
-                    }),
-                    None,
-                )
-            }
-            Projection::Pinhole { .. } => (
-                json::camera::Type::Perspective,
-                None,
-                Some(json::camera::Perspective {
-                    aspect_ratio: Some(camera.image_width as f32 / camera.image_height as f32),
-                    yfov: camera.yfov_rad().unwrap_or(1.0) as f32,
-                    zfar: Some(camera.zfar as f32),
+/// The source camera as a scene node.
+fn camera_node(b: &mut Builder, camera: &Camera) -> Result<Index<json::Node>, GltfError> {
+    let (type_, orthographic, perspective) = match camera.projection {
+        Projection::Orthographic { .. } => {
+            let (xmag, ymag) = camera.ortho_half_extent_m().unwrap_or((1.0, 1.0));
+            (
+                json::camera::Type::Orthographic,
+                Some(json::camera::Orthographic {
+                    xmag: xmag as f32,
+                    ymag: ymag as f32,
+                    zfar: camera.zfar as f32,
                     znear: camera.znear as f32,
                     extensions: None,
                     extras: Default::default(),
                 }),
-            ),
-        };
-        let camera_json =
-            serde_json::to_value(camera).map_err(|e| GltfError::Document(e.to_string()))?;
-        let index = b.root.push(json::Camera {
-            name: Some("source_camera".to_string()),
-            orthographic,
-            perspective,
-            type_: Checked::Valid(type_),
-            extensions: None,
-            extras: to_extras(&value!({ "gaitcap": camera_json }))?,
-        });
-        let pose = camera.world_from_camera;
-        scene_nodes.push(b.root.push(json::Node {
-            name: Some("source_camera".to_string()),
-            camera: Some(index),
-            translation: Some(pose.position.to_array()),
-            rotation: Some(json::scene::UnitQuaternion(quat_array(pose.rotation))),
-            ..Default::default()
-        }));
-    }
+                None,
+            )
+        }
+        Projection::Pinhole { .. } => (
+            json::camera::Type::Perspective,
+            None,
+            Some(json::camera::Perspective {
+                aspect_ratio: Some(camera.image_width as f32 / camera.image_height as f32),
+                yfov: camera.yfov_rad().unwrap_or(1.0) as f32,
+                zfar: Some(camera.zfar as f32),
+                znear: camera.znear as f32,
+                extensions: None,
+                extras: Default::default(),
+            }),
+        ),
+    };
+    let camera_json =
+        serde_json::to_value(camera).map_err(|e| GltfError::Document(e.to_string()))?;
+    let index = b.root.push(json::Camera {
+        name: Some("source_camera".to_string()),
+        orthographic,
+        perspective,
+        type_: Checked::Valid(type_),
+        extensions: None,
+        extras: to_extras(&value!({ "gaitcap": camera_json }))?,
+    });
+    let pose = camera.world_from_camera;
+    Ok(b.root.push(json::Node {
+        name: Some("source_camera".to_string()),
+        camera: Some(index),
+        translation: Some(pose.position.to_array()),
+        rotation: Some(json::scene::UnitQuaternion(quat_array(pose.rotation))),
+        ..Default::default()
+    }))
+}
 
-    // Animation: one shared time input.
+/// The animation: one shared time input, the root's translation and every joint's rotation.
+fn animation(
+    b: &mut Builder,
+    align: &Alignment<'_>,
+    motion: &Motion,
+    options: &GltfOptions,
+) -> Result<(), GltfError> {
+    let (skeleton, joints) = (align.skeleton, align.skeleton.joints());
     let frames = motion.frame_count();
     let times: Vec<f32> = (0..frames).map(|f| motion.time_s(f) as f32).collect();
     let input = b.floats(&times, json::accessor::Type::Scalar, true, None);
@@ -493,7 +562,7 @@ pub(super) fn build(
         let mut previous: Option<Quat> = None;
         let mut values = Vec::with_capacity(frames * 4);
         for f in 0..frames {
-            let mut q = to_quat(node_rotation(i, motion.frame_rotations(f)[i]));
+            let mut q = to_quat(align.node_rotation(i, motion.frame_rotations(f)[i]));
             // Keep consecutive keys in one hemisphere so that interpolation takes the short way.
             if previous.is_some_and(|p| p.dot(q) < 0.0) {
                 q = -q;
@@ -513,24 +582,7 @@ pub(super) fn build(
         extras: to_extras(&metadata)?,
     });
 
-    while !b.bin.len().is_multiple_of(4) {
-        b.bin.push(0);
-    }
-    b.root.push(json::Buffer {
-        byte_length: USize64::from(b.bin.len()),
-        name: None,
-        uri: bin_uri.map(str::to_string),
-        extensions: None,
-        extras: Default::default(),
-    });
-    let scene = b.root.push(json::Scene {
-        name: Some("gaitcap".to_string()),
-        nodes: scene_nodes,
-        extensions: None,
-        extras: Default::default(),
-    });
-    b.root.scene = Some(scene);
-    Ok((b.root, b.bin))
+    Ok(())
 }
 
 /// The animation's `extras` (see the module docs).

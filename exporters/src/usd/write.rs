@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use glam::{DMat4, DQuat, Quat, Vec3};
+use glam::{DMat4, DQuat, DVec3, Quat, Vec3};
 
 use super::{UsdError, UsdOptions};
 use crate::math::{bone_alignment, dquat, dvec3, short_f32, short_f64};
@@ -33,33 +33,61 @@ pub fn write(
     if let Some(c) = camera {
         c.validate()?;
     }
-    let joints = skeleton.joints();
     let root = usd_identifier(&options.root_name);
-    let ids = sanitise_unique(joints.iter().map(|j| j.name.as_str()), usd_identifier);
-    let mut paths: Vec<String> = Vec::with_capacity(joints.len());
-    for (i, joint) in joints.iter().enumerate() {
-        let path = match joint.parent {
-            Some(p) => format!("{}/{}", paths[p], ids[i]),
-            None => ids[i].clone(),
-        };
-        paths.push(path);
+    let local = Locals::new(skeleton, options);
+    let mut s = String::new();
+    layer_metadata(&mut s, motion, &root);
+    skeleton_prim(&mut s, skeleton, &local, &root);
+    time_samples(&mut s, motion, &local);
+    s.push_str("        }\n    }\n");
+    if options.stick_figure {
+        stick_figure(&mut s, skeleton, options, &root);
     }
-    let align: Vec<DQuat> = if options.align_bones {
-        bone_alignment(skeleton).into_iter().map(dquat).collect()
-    } else {
-        vec![DQuat::IDENTITY; joints.len()]
-    };
-    let parent_align = |i: usize| joints[i].parent.map_or(DQuat::IDENTITY, |p| align[p]);
-    let local_translation = |i: usize| parent_align(i).inverse() * dvec3(joints[i].offset_m);
-    let local_rotation =
-        |i: usize, q: Quat| parent_align(i).inverse() * dquat(q).normalize() * align[i];
+    if let Some(camera) = camera {
+        camera_prim(&mut s, camera);
+    }
+    s.push_str("}\n");
+    w.write_all(s.as_bytes())?;
+    Ok(())
+}
 
+/// Joint-local transforms as written: with `align_bones`, each joint's frame turned so that its bone runs
+/// along +Y.
+struct Locals<'a> {
+    skeleton: &'a Skeleton,
+    align: Vec<DQuat>,
+}
+
+impl<'a> Locals<'a> {
+    fn new(skeleton: &'a Skeleton, options: &UsdOptions) -> Self {
+        let align: Vec<DQuat> = if options.align_bones {
+            bone_alignment(skeleton).into_iter().map(dquat).collect()
+        } else {
+            vec![DQuat::IDENTITY; skeleton.len()]
+        };
+        Self { skeleton, align }
+    }
+
+    fn parent_align(&self, i: usize) -> DQuat {
+        self.skeleton.joints()[i]
+            .parent
+            .map_or(DQuat::IDENTITY, |p| self.align[p])
+    }
+
+    fn translation(&self, i: usize) -> DVec3 {
+        self.parent_align(i).inverse() * dvec3(self.skeleton.joints()[i].offset_m)
+    }
+
+    fn rotation(&self, i: usize, q: Quat) -> DQuat {
+        self.parent_align(i).inverse() * dquat(q).normalize() * self.align[i]
+    }
+}
+
+/// The layer's metadata (gait events, extras, frame indices, time codes) and the opening of the SkelRoot.
+fn layer_metadata(s: &mut String, motion: &Motion, root: &str) {
     let first = motion.frame_indices[0];
     let last = motion.frame_indices[motion.frame_count() - 1];
     let fps = short_f64(motion.fps);
-    let mut s = String::new();
-
-    // Layer metadata.
     let events = |kind: GaitEventKind, side: Side| {
         let mut frames: Vec<u32> = motion
             .events
@@ -109,15 +137,27 @@ def SkelRoot "{root}"
         list(motion.frame_indices.iter().map(u32::to_string)),
         env!("CARGO_PKG_VERSION"),
     );
+}
 
-    // Skeleton.
+/// The Skeleton prim (joint paths, bind and rest transforms) and the opening of its SkelAnimation.
+fn skeleton_prim(s: &mut String, skeleton: &Skeleton, local: &Locals<'_>, root: &str) {
+    let joints = skeleton.joints();
+    let ids = sanitise_unique(joints.iter().map(|j| j.name.as_str()), usd_identifier);
+    let mut paths: Vec<String> = Vec::with_capacity(joints.len());
+    for (i, joint) in joints.iter().enumerate() {
+        let path = match joint.parent {
+            Some(p) => format!("{}/{}", paths[p], ids[i]),
+            None => ids[i].clone(),
+        };
+        paths.push(path);
+    }
     let joint_tokens = list(paths.iter().map(|p| quoted(p)));
     let mut rest_world: Vec<DMat4> = Vec::with_capacity(joints.len());
     let mut rest_local: Vec<DMat4> = Vec::with_capacity(joints.len());
     for (i, joint) in joints.iter().enumerate() {
         let local = DMat4::from_rotation_translation(
-            local_rotation(i, joint.rest_rotation),
-            local_translation(i),
+            local.rotation(i, joint.rest_rotation),
+            local.translation(i),
         );
         let world = joint.parent.map_or(local, |p| rest_world[p] * local);
         rest_local.push(local);
@@ -143,18 +183,21 @@ def SkelRoot "{root}"
         list(joints.iter().map(|j| quoted(&j.name))),
         list(rest_local.iter().map(matrix)),
     );
+}
 
-    // Time samples.
+/// The animation's time samples: translations, rotations, scales and per-joint confidence.
+fn time_samples(s: &mut String, motion: &Motion, local: &Locals<'_>) {
+    let n = local.skeleton.len();
     let mut translations = String::new();
     let mut rotations = String::new();
     let mut scales = String::new();
     let mut confidence = String::new();
-    let mut previous: Vec<Option<Quat>> = vec![None; joints.len()];
-    let unit_scales = list(std::iter::repeat_n("(1, 1, 1)".to_string(), joints.len()));
+    let mut previous: Vec<Option<Quat>> = vec![None; n];
+    let unit_scales = list(std::iter::repeat_n("(1, 1, 1)".to_string(), n));
     for f in 0..motion.frame_count() {
         let index = motion.frame_indices[f];
-        let t = (0..joints.len()).map(|i| {
-            let mut v = local_translation(i);
+        let t = (0..n).map(|i| {
+            let mut v = local.translation(i);
             if i == 0 {
                 v += dvec3(motion.root_translation_m[f]);
             }
@@ -162,8 +205,8 @@ def SkelRoot "{root}"
         });
         let _ = writeln!(translations, "                {index}: {},", list(t));
         let frame = motion.frame_rotations(f);
-        let q = (0..joints.len()).map(|i| {
-            let r = local_rotation(i, frame[i]);
+        let q = (0..n).map(|i| {
+            let r = local.rotation(i, frame[i]);
             let mut q = Quat::from_xyzw(r.x as f32, r.y as f32, r.z as f32, r.w as f32).normalize();
             if previous[i].is_some_and(|p| p.dot(q) < 0.0) {
                 q = -q;
@@ -197,15 +240,16 @@ def SkelRoot "{root}"
             "            custom float[] gaitcap:confidence (\n                doc = \"Per-joint confidence in [0, 1], in the order of joints\"\n            )\n            custom float[] gaitcap:confidence.timeSamples = {{\n{confidence}            }}\n"
         );
     }
-    s.push_str("        }\n    }\n");
+}
 
-    if options.stick_figure {
-        let mesh = StickMesh::build(skeleton, options.bone_radius_m);
-        if !mesh.positions.is_empty() {
-            let (lo, hi) = mesh.bounds();
-            let _ = write!(
-                s,
-                r#"
+/// The stick-figure mesh bound to the skeleton.
+fn stick_figure(s: &mut String, skeleton: &Skeleton, options: &UsdOptions, root: &str) {
+    let mesh = StickMesh::build(skeleton, options.bone_radius_m);
+    if !mesh.positions.is_empty() {
+        let (lo, hi) = mesh.bounds();
+        let _ = write!(
+            s,
+            r#"
     def Mesh "StickFigure" (
         prepend apiSchemas = ["SkelBindingAPI"]
     )
@@ -228,40 +272,41 @@ def SkelRoot "{root}"
         uniform token subdivisionScheme = "none"
     }}
 "#,
-                vec3(lo),
-                vec3(hi),
-                list(mesh.quads.iter().map(|_| "4".to_string())),
-                list(mesh.quads.iter().flatten().map(u32::to_string)),
-                list(mesh.positions.iter().map(|p| vec3(*p))),
-                list(mesh.joints.iter().map(u16::to_string)),
-                list(mesh.joints.iter().map(|_| "1".to_string())),
-            );
-        }
+            vec3(lo),
+            vec3(hi),
+            list(mesh.quads.iter().map(|_| "4".to_string())),
+            list(mesh.quads.iter().flatten().map(u32::to_string)),
+            list(mesh.positions.iter().map(|p| vec3(*p))),
+            list(mesh.joints.iter().map(u16::to_string)),
+            list(mesh.joints.iter().map(|_| "1".to_string())),
+        );
     }
+}
 
-    if let Some(camera) = camera {
-        let (projection, h, v, focal) = match camera.projection {
-            Projection::Orthographic { .. } => {
-                let (hw, hh) = camera.ortho_half_extent_m().unwrap_or((1.0, 1.0));
-                ("orthographic", 20.0 * hw, 20.0 * hh, None)
-            }
-            Projection::Pinhole { focal_px } => {
-                let w = f64::from(camera.image_width);
-                let aspect = f64::from(camera.image_height) / w;
-                (
-                    "perspective",
-                    FILMBACK_WIDTH,
-                    FILMBACK_WIDTH * aspect,
-                    Some(focal_px * FILMBACK_WIDTH / w),
-                )
-            }
-        };
-        let pose = camera.world_from_camera;
-        let q = pose.rotation.normalize();
-        let json = serde_json::to_string(camera).unwrap_or_else(|_| "null".into());
-        let _ = write!(
-            s,
-            r#"
+/// The source camera.
+fn camera_prim(s: &mut String, camera: &Camera) {
+    let (projection, h, v, focal) = match camera.projection {
+        Projection::Orthographic { .. } => {
+            let (hw, hh) = camera.ortho_half_extent_m().unwrap_or((1.0, 1.0));
+            ("orthographic", 20.0 * hw, 20.0 * hh, None)
+        }
+        Projection::Pinhole { focal_px } => {
+            let w = f64::from(camera.image_width);
+            let aspect = f64::from(camera.image_height) / w;
+            (
+                "perspective",
+                FILMBACK_WIDTH,
+                FILMBACK_WIDTH * aspect,
+                Some(focal_px * FILMBACK_WIDTH / w),
+            )
+        }
+    };
+    let pose = camera.world_from_camera;
+    let q = pose.rotation.normalize();
+    let json = serde_json::to_string(camera).unwrap_or_else(|_| "null".into());
+    let _ = write!(
+        s,
+        r#"
     def Camera "SourceCamera" (
         customData = {{
             string gaitcap = {}
@@ -277,25 +322,21 @@ def SkelRoot "{root}"
         uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:orient"]
     }}
 "#,
-            quoted(&json),
-            short_f32(camera.znear as f32),
-            short_f32(camera.zfar as f32),
-            focal.map_or(String::new(), |f| format!(
-                "        float focalLength = {}\n",
-                short_f32(f as f32)
-            )),
-            short_f32(h as f32),
-            short_f32(v as f32),
-            vec3(pose.position),
-            short_f32(q.w),
-            short_f32(q.x),
-            short_f32(q.y),
-            short_f32(q.z),
-        );
-    }
-    s.push_str("}\n");
-    w.write_all(s.as_bytes())?;
-    Ok(())
+        quoted(&json),
+        short_f32(camera.znear as f32),
+        short_f32(camera.zfar as f32),
+        focal.map_or(String::new(), |f| format!(
+            "        float focalLength = {}\n",
+            short_f32(f as f32)
+        )),
+        short_f32(h as f32),
+        short_f32(v as f32),
+        vec3(pose.position),
+        short_f32(q.w),
+        short_f32(q.x),
+        short_f32(q.y),
+        short_f32(q.z),
+    );
 }
 
 fn list(items: impl Iterator<Item = String>) -> String {
