@@ -11,7 +11,9 @@ pub mod analysis;
 pub mod body;
 pub mod capture;
 pub mod cli;
+pub mod config;
 pub mod contour;
+pub mod error;
 pub mod global;
 pub mod io;
 pub mod model;
@@ -23,4 +25,5 @@ pub mod retarget;
 pub mod rig;
 pub mod synth;
 
+pub use error::{Error, ErrorKind};
 pub use gaitcap_exporters as exporters;

@@ -7,6 +7,7 @@ use thiserror::Error;
 use crate::body::body2d::LegGeometry;
 use crate::body::PerLeg;
 use crate::capture::{assemble, Capture};
+use crate::config::ConfigError;
 use crate::contour::labelling::choose_near_leg;
 use crate::contour::reestimate::{combine, refit, FinalLeg};
 use crate::contour::track::{track, TrackConfig, TrackInput};
@@ -53,6 +54,49 @@ impl Default for PipelineConfig {
             contour: ContourConfig::default(),
             track: TrackConfig::default(),
         }
+    }
+}
+
+impl PipelineConfig {
+    /// Checks every setting that can be checked without the input: the walker's height and each stage's
+    /// ranges.
+    ///
+    /// # Errors
+    /// [`ConfigError::Range`] naming the first setting out of range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let range = |key: &str, value: f64, reason: &str| ConfigError::Range {
+            key: key.to_string(),
+            value: value.to_string(),
+            reason: reason.to_string(),
+        };
+        if !(self.height_m.is_finite() && self.height_m > 0.3 && self.height_m < 3.0) {
+            return Err(range(
+                "height_m",
+                self.height_m,
+                "it must be a human height (0.3-3 m)",
+            ));
+        }
+        let p = &self.preprocess;
+        for (key, value) in [
+            (
+                "preprocess.background_half_window_s",
+                p.background_half_window_s,
+            ),
+            ("preprocess.background_step_s", p.background_step_s),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(range(key, value, "it must be a positive number of seconds"));
+            }
+        }
+        if let Err(GlobalError::BadConfig {
+            name,
+            value,
+            reason,
+        }) = global::check_config(&self.global)
+        {
+            return Err(range(&format!("global.{name}"), value, reason));
+        }
+        Ok(())
     }
 }
 

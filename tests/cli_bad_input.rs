@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use common::snapshot;
+use common::{gaitcap, snapshot};
 
 /// Exit codes of `src/cli/exit.rs`.
 const BAD_INPUT: i32 = 3;
@@ -22,10 +22,6 @@ const OUTPUT: i32 = 5;
 /// yet long enough (two gait cycles) for a capture to succeed on a good input.
 const SIZE: &str = "320x256";
 const FRAMES: usize = 64;
-
-fn gaitcap() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-}
 
 fn run(args: &[&OsStr]) -> Output {
     gaitcap().args(args).output().expect("run gaitcap")

@@ -4,18 +4,21 @@
 //!
 //! Sequences are small synthetic walkers (320x256, 40 frames) so each capture takes about a second.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
+use common::gaitcap;
 use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 
 /// Frames of each synthetic sequence: about 1.3 gait cycles, enough for the period search.
 const FRAMES: &str = "40";
 
-fn gaitcap(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    gaitcap()
         .current_dir(cwd)
         .args(args)
         .output()
@@ -45,7 +48,7 @@ fn synth(cwd: &Path, dir: &str, seed: u64, rtl: bool) {
     if rtl {
         args.extend(["--direction", "rtl"]);
     }
-    assert_code(&gaitcap(cwd, &args), 0);
+    assert_code(&run_in(cwd, &args), 0);
 }
 
 /// A frame folder whose first frame is not a PNG at all: fails at once with a decode error.
@@ -130,7 +133,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
             summary,
         ];
         args.extend(extra);
-        gaitcap(cwd, &args)
+        run_in(cwd, &args)
     };
 
     let first = batch("out/run1.csv", &[]);
@@ -237,7 +240,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     );
 
     // --force redoes a finished sequence (here one input made a batch of one with --batch: out/a again).
-    let forced = gaitcap(
+    let forced = run_in(
         cwd,
         &[
             "capture",
@@ -270,7 +273,7 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
     let cwd = tmp.path();
     synth(cwd, "x/walk", 3, false);
     synth(cwd, "y/walk", 4, true);
-    let out = gaitcap(
+    let out = run_in(
         cwd,
         &[
             "capture", "x/walk", "y/walk", "-o", "out", "--format", "none", "-q", "-j", "1",
@@ -288,13 +291,13 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
     assert_eq!(second.extras.input.as_deref(), Some("y/walk/frames"));
 
     // One input: the output folder is the capture itself, and it is refused the second time.
-    let one = gaitcap(
+    let one = run_in(
         cwd,
         &["capture", "x/walk", "-o", "one", "--format", "none", "-q"],
     );
     assert_code(&one, 0);
     assert_eq!(read_capture(&cwd.join("one")).per_frame, first.per_frame);
-    let again = gaitcap(
+    let again = run_in(
         cwd,
         &["capture", "x/walk", "-o", "one", "--format", "none", "-q"],
     );
@@ -328,7 +331,7 @@ fn manifest_shards_take_every_row_exactly_once() {
     let mut seen = Vec::new();
     for shard in ["1/2", "2/2"] {
         let summary = format!("m/shard{}.csv", &shard[..1]);
-        let out = gaitcap(
+        let out = run_in(
             cwd,
             &[
                 "capture",
@@ -395,7 +398,7 @@ fn manifest_shards_take_every_row_exactly_once() {
     let mut status = BTreeMap::new();
     for shard in ["1/3", "2/3", "3/3"] {
         let summary = format!("shard{}.jsonl", &shard[..1]);
-        let out = gaitcap(
+        let out = run_in(
             cwd,
             &[
                 "capture",
@@ -427,7 +430,7 @@ fn bad_manifests_and_flags_are_refused_before_any_work() {
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path();
     let fails = |args: &[&str], code: i32, needles: &[&str]| {
-        let out = gaitcap(cwd, args);
+        let out = run_in(cwd, args);
         assert_code(&out, code);
         let err = text(&out.stderr);
         for n in needles {

@@ -1,11 +1,13 @@
 //! `gaitcap bench` measures real work: every stage reports a positive rate, the end-to-end rate includes
 //! decoding, and peak memory is reported.
 
-use std::process::Command;
+mod common;
+
+use common::gaitcap;
 
 /// Runs `gaitcap bench ARGS --json` and parses its output.
 fn bench_json(args: &[&str]) -> serde_json::Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+    let out = gaitcap()
         .arg("bench")
         .args(args)
         .arg("--json")

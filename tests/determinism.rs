@@ -7,13 +7,8 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
-use common::snapshot;
-
-fn gaitcap() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-}
+use common::{gaitcap, snapshot};
 
 #[test]
 fn capture_is_byte_identical_across_runs_and_thread_counts() {

@@ -7,9 +7,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::files;
+use common::{files, gaitcap};
 use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 use gaitcap::exporters::{bvh, gltf};
@@ -143,7 +142,7 @@ fn export_command_refuses_to_overwrite_without_force() {
     std::fs::write(&cap, serde_json::to_string(&fixture()).unwrap()).unwrap();
     let out = tmp.path().join("out dir");
     let run = |extra: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+        gaitcap()
             .arg("export")
             .arg(&cap)
             .arg("-o")

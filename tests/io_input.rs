@@ -1,20 +1,20 @@
 //! Frame input end to end through `gaitcap info`: good folders and videos, and every bad input the
 //! foundation issue lists, each with a clear message that names the file and the problem.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use common::gaitcap;
 use gaitcap::io::{self, InputConfig, IoError};
 
-fn gaitcap(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-        .args(args)
-        .output()
-        .expect("run gaitcap")
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    gaitcap().args(args).output().expect("run gaitcap")
 }
 
 fn info(path: &Path) -> Output {
-    gaitcap(&["info".as_ref(), "--check".as_ref(), path.as_os_str()])
+    run(&["info".as_ref(), "--check".as_ref(), path.as_os_str()])
 }
 
 /// Writes a `w` x `h` gradient PNG whose pixels encode `k`, so frame order can be checked after decoding.
@@ -80,7 +80,7 @@ fn folder_frames_are_read_in_natural_order() {
     let first: Vec<u8> = seq.gray.iter().map(|f| f.as_slice()[0]).collect();
     assert_eq!(first, vec![20, 40, 60, 200, 220], "frame2 before frame10");
     assert!(seq.colour.is_none(), "gray only unless asked");
-    let out = gaitcap(&[
+    let out = run(&[
         "info".as_ref(),
         "--fps".as_ref(),
         "50".as_ref(),
@@ -300,7 +300,7 @@ fn missing_ffmpeg_says_how_to_install_it() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("clip.mp4");
     std::fs::write(&p, b"x").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+    let out = gaitcap()
         .args(["info".as_ref(), p.as_os_str()])
         .env("PATH", dir.path())
         .output()
@@ -315,7 +315,7 @@ fn missing_ffmpeg_says_how_to_install_it() {
 fn bad_fps_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     write_png(&dir.path().join("0.png"), 8, 8, 0);
-    let out = gaitcap(&[
+    let out = run(&[
         "info".as_ref(),
         "--fps".as_ref(),
         "0".as_ref(),

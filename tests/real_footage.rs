@@ -4,9 +4,11 @@
 //! walker and not on the jumping man, covers the frames where she is clear of the tree, walks right to left,
 //! and gives a human gait period. The clip's licence and source are beside it in the samples folder.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
+use std::path::PathBuf;
+
+use common::gaitcap;
 use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 
@@ -19,7 +21,7 @@ fn stays_on_the_walker_in_real_outdoor_footage() {
     let video = clip();
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join("real");
-    let run = Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+    let run = gaitcap()
         .args([
             "capture",
             "--quiet",

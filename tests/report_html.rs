@@ -1,12 +1,12 @@
 //! `report.html`: `gaitcap capture` writes a self-contained report beside the exports, and `gaitcap report`
 //! rebuilds it for an existing capture (refusing to overwrite without `--force`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn gaitcap() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
-}
+use common::gaitcap;
 
 fn sample() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain")

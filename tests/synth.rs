@@ -1,11 +1,12 @@
 //! `gaitcap synth` end to end: files written, truth readable, overwriting refused without `--force`.
 
-use std::process::Command;
+mod common;
 
+use common::gaitcap;
 use gaitcap::capture::{Capture, TRUTH_FORMAT};
 
 fn synth(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+    gaitcap()
         .arg("synth")
         .args(args)
         .output()

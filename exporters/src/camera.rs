@@ -60,7 +60,7 @@ pub enum CameraError {
     #[error("invalid camera: {0}")]
     Invalid(String),
     /// The JSON could not be read or written.
-    #[error("camera.json: {0}")]
+    #[error("invalid camera.json")]
     Json(#[from] serde_json::Error),
     /// The file's `format`/`version` is not ours.
     #[error("not a gaitcap camera file: format `{format}` version {version}, expected `gaitcap.camera` version 1")]

@@ -151,7 +151,7 @@ pub struct Capture {
 #[derive(Debug, Error)]
 pub enum CaptureFileError {
     /// The file cannot be opened or read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The file.
         path: String,
@@ -159,7 +159,7 @@ pub enum CaptureFileError {
         source: std::io::Error,
     },
     /// The file is not valid JSON of the expected shape.
-    #[error("{path} is not a valid gaitcap capture file: {source}")]
+    #[error("{path} is not a valid gaitcap capture file")]
     Json {
         /// The file.
         path: String,

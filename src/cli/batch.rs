@@ -28,7 +28,7 @@ pub const CAPTURE_FILE: &str = "capture.json";
 #[derive(Debug, Error)]
 pub enum BatchError {
     /// A manifest, or a folder of sequences, cannot be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Read {
         /// The file or folder.
         path: String,

@@ -12,18 +12,9 @@
 //! | 4 | no walker: the input reads, but no walker can be captured from it (no motion, no walker-shaped motion, never fully in view, too short for a gait cycle) |
 //! | 5 | output: the results cannot be written (exists without `--force`, not writable, disk full) |
 
-use std::error::Error;
 use std::process::ExitCode;
 
-use crate::capture::CaptureFileError;
-use crate::exporters::{bvh::BvhError, gltf::GltfError, usd::UsdError};
-use crate::global::GlobalError;
-use crate::io::IoError;
-use crate::output::export::ExportError;
-use crate::output::OutputError;
-use crate::pipeline::PipelineError;
-use crate::report::html::ReportError;
-use crate::retarget::{BoneMapError, RetargetError};
+use crate::{Error, ErrorKind};
 
 /// Why a command failed, as its exit code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,105 +38,56 @@ impl From<Failure> for ExitCode {
     }
 }
 
-/// The failure class of `e`: the first error in its chain (outermost first) that gaitcap knows.
+impl From<ErrorKind> for Failure {
+    fn from(k: ErrorKind) -> Self {
+        match k {
+            ErrorKind::BadInput => Failure::BadInput,
+            ErrorKind::NoWalker => Failure::NoWalker,
+            ErrorKind::Output => Failure::Output,
+            ErrorKind::Other => Failure::Other,
+        }
+    }
+}
+
+/// The failure class of `e`: the kind of the outermost gaitcap [`Error`] in its chain, or
+/// [`Failure::Other`] for a failure of the command line's own.
 pub fn classify(e: &anyhow::Error) -> Failure {
-    e.chain().find_map(class_of).unwrap_or(Failure::Other)
+    e.chain()
+        .find_map(|c| c.downcast_ref::<Error>())
+        .map_or(Failure::Other, |g| g.kind().into())
 }
 
-/// Writers report a failing `std::io` write as their own `Io` variant: that is an output failure.
-fn writer_class(
-    bvh: Option<&BvhError>,
-    gltf: Option<&GltfError>,
-    usd: Option<&UsdError>,
-) -> Failure {
-    let io = matches!(bvh, Some(BvhError::Io(_)))
-        || matches!(gltf, Some(GltfError::Io { .. }))
-        || matches!(usd, Some(UsdError::Io(_)));
-    if io {
-        Failure::Output
-    } else {
-        Failure::Other
-    }
+/// A library result as the command line takes it: the error as the crate's [`Error`], whose kind sets the
+/// exit code.
+pub(crate) trait Lib<T> {
+    /// The result with its error converted.
+    fn lib(self) -> Result<T, Error>;
 }
 
-fn global_class(g: &GlobalError) -> Failure {
-    match g {
-        GlobalError::Empty | GlobalError::TooFewFrames { .. } => Failure::BadInput,
-        GlobalError::BadFps(_) | GlobalError::BadConfig { .. } => Failure::Other,
-        GlobalError::NoMotion { .. }
-        | GlobalError::NoWalker { .. }
-        | GlobalError::NeverInView { .. }
-        | GlobalError::TooFewInView { .. }
-        | GlobalError::NoPeriod { .. }
-        | GlobalError::ShorterThanCycle { .. } => Failure::NoWalker,
+impl<T, E: Into<Error>> Lib<T> for Result<T, E> {
+    fn lib(self) -> Result<T, Error> {
+        self.map_err(Into::into)
     }
-}
-
-fn class_of(e: &(dyn Error + 'static)) -> Option<Failure> {
-    if e.is::<IoError>() || e.is::<CaptureFileError>() || e.is::<BoneMapError>() {
-        return Some(Failure::BadInput);
-    }
-    if e.is::<OutputError>() {
-        return Some(Failure::Output);
-    }
-    if let Some(p) = e.downcast_ref::<PipelineError>() {
-        return Some(match p {
-            PipelineError::Global(g) => global_class(g),
-            PipelineError::Model(_) => Failure::NoWalker,
-            PipelineError::Preprocess(_) => Failure::BadInput,
-            PipelineError::Config(_) => Failure::Other,
-        });
-    }
-    if let Some(x) = e.downcast_ref::<ExportError>() {
-        return Some(match x {
-            ExportError::Output(_) | ExportError::Io { .. } => Failure::Output,
-            ExportError::Bvh(b) => writer_class(Some(b), None, None),
-            ExportError::Gltf(g) => writer_class(None, Some(g), None),
-            ExportError::Usd(u) => writer_class(None, None, Some(u)),
-            ExportError::Camera(_) => Failure::Other,
-        });
-    }
-    if let Some(r) = e.downcast_ref::<RetargetError>() {
-        return Some(match r {
-            RetargetError::Rig { .. } | RetargetError::Extension { .. } | RetargetError::Map(_) => {
-                Failure::BadInput
-            }
-            RetargetError::Output(_) | RetargetError::Io { .. } => Failure::Output,
-            RetargetError::Bvh(b) => writer_class(Some(b), None, None),
-            RetargetError::Gltf(g) => writer_class(None, Some(g), None),
-            RetargetError::Usd(u) => writer_class(None, None, Some(u)),
-            _ => Failure::Other,
-        });
-    }
-    if let Some(r) = e.downcast_ref::<ReportError>() {
-        return Some(match r {
-            ReportError::Io(_) | ReportError::SizeMismatch { .. } => Failure::BadInput,
-            ReportError::Output(_) => Failure::Output,
-            ReportError::Draw(_) => Failure::Other,
-        });
-    }
-    None
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::global::GlobalError;
+    use crate::io::IoError;
+    use crate::pipeline::PipelineError;
 
     #[test]
-    fn the_innermost_known_error_decides_through_context() {
-        let io = IoError::NotFound { path: "x".into() };
+    fn the_crate_error_decides_through_context() {
+        let io = Error::from(IoError::NotFound { path: "x".into() });
         let e = anyhow::Error::new(io).context("cannot capture x");
         assert_eq!(classify(&e), Failure::BadInput);
-        let out = OutputError::Exists { path: "o".into() };
-        assert_eq!(classify(&anyhow::Error::new(out)), Failure::Output);
-        let nw = PipelineError::Global(GlobalError::NoMotion {
+        let nw = Error::from(PipelineError::Global(GlobalError::NoMotion {
             max_frame_energy: 0,
             min_energy: 512,
-        });
+        }));
         let e = anyhow::Error::new(nw).context("cannot capture y");
         assert_eq!(classify(&e), Failure::NoWalker);
-        let full = ExportError::Bvh(BvhError::Io(std::io::Error::other("disk full")));
-        assert_eq!(classify(&anyhow::Error::new(full)), Failure::Output);
         assert_eq!(classify(&anyhow::anyhow!("something else")), Failure::Other);
         assert_eq!(Failure::NoWalker as u8, 4);
     }

@@ -498,7 +498,7 @@ pub enum GlobalError {
     },
 }
 
-fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
+pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
     let positive = [
         ("min_speed_heights_per_s", c.min_speed_heights_per_s),
         ("max_speed_heights_per_s", c.max_speed_heights_per_s),

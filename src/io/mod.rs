@@ -114,7 +114,7 @@ pub enum IoError {
         ext: String,
     },
     /// A file or folder that cannot be read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read")]
     Read {
         /// The file.
         path: String,

@@ -19,7 +19,7 @@ pub enum OutputError {
         path: String,
     },
     /// A write, rename or folder creation failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         /// The path being written.
         path: String,

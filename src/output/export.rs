@@ -77,22 +77,22 @@ impl Default for ExportConfig {
 #[derive(Debug, Error)]
 pub enum ExportError {
     /// BVH writer.
-    #[error("BVH export: {0}")]
+    #[error("cannot export BVH")]
     Bvh(#[from] bvh::BvhError),
     /// glTF writer.
-    #[error("glTF export: {0}")]
+    #[error("cannot export glTF")]
     Gltf(#[from] gltf::GltfError),
     /// USD writer.
-    #[error("USD export: {0}")]
+    #[error("cannot export USD")]
     Usd(#[from] usd::UsdError),
     /// Camera file.
-    #[error("camera export: {0}")]
+    #[error("cannot export the camera")]
     Camera(#[from] crate::exporters::CameraError),
     /// Writing files.
     #[error(transparent)]
     Output(#[from] OutputError),
     /// A plain I/O error while writing a staged file.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// File.
         path: String,

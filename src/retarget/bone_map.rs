@@ -292,7 +292,7 @@ pub fn normalise(name: &str) -> NormalisedName {
 #[derive(Debug, Error)]
 pub enum BoneMapError {
     /// The map file could not be read.
-    #[error("cannot read the bone map {path}: {source}")]
+    #[error("cannot read the bone map {path}")]
     Read {
         /// The file.
         path: PathBuf,

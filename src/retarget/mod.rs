@@ -99,19 +99,19 @@ pub enum RetargetError {
     #[error(transparent)]
     Motion(#[from] crate::exporters::MotionError),
     /// Writing BVH.
-    #[error("BVH output: {0}")]
+    #[error("cannot write the BVH output")]
     Bvh(#[from] bvh::BvhError),
     /// Writing glTF.
-    #[error("glTF output: {0}")]
+    #[error("cannot write the glTF output")]
     Gltf(#[from] gltf::GltfError),
     /// Writing USD.
-    #[error("USD output: {0}")]
+    #[error("cannot write the USD output")]
     Usd(#[from] usd::UsdError),
     /// Staging or committing the output.
     #[error(transparent)]
     Output(#[from] OutputError),
     /// Creating an output file.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// The file.
         path: PathBuf,

@@ -175,7 +175,7 @@ pub enum SynthError {
     #[error(transparent)]
     Output(#[from] OutputError),
     /// A frame could not be encoded.
-    #[error("cannot encode {path}: {source}")]
+    #[error("cannot encode {path}")]
     Encode {
         /// The file.
         path: String,
@@ -183,7 +183,7 @@ pub enum SynthError {
         source: image::ImageError,
     },
     /// The truth could not be serialised.
-    #[error("cannot write truth.json: {0}")]
+    #[error("cannot write truth.json")]
     Json(#[from] serde_json::Error),
 }
 

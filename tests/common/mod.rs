@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use gaitcap::body::body2d::LegGeometry;
 use gaitcap::body::WINTER;
@@ -12,6 +13,11 @@ use gaitcap::capture::Capture;
 use gaitcap::io::{Sequence, SequenceInfo};
 use gaitcap::model::normative::NormativeCurves;
 use gaitcap::synth::{Background, SynthConfig, Trousers, WalkDirection};
+/// The `gaitcap` binary under test, as a command to add arguments to.
+pub fn gaitcap() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+}
+
 /// How many seeds to run: `GAITCAP_SEEDS` if set (for a quicker look), else 20.
 pub fn seed_count() -> u64 {
     std::env::var("GAITCAP_SEEDS")

@@ -60,7 +60,7 @@ pub struct BvhOptions {
 #[derive(Debug, Error)]
 pub enum BvhError {
     /// The motion does not fit the skeleton, or is invalid.
-    #[error("invalid motion: {0}")]
+    #[error("invalid motion")]
     Motion(#[from] MotionError),
     /// The motion has no frames.
     #[error("the motion has no frames; BVH needs at least one")]
@@ -89,9 +89,9 @@ pub enum BvhError {
     #[error("unsupported BVH: {0}")]
     Unsupported(String),
     /// The hierarchy is not a valid skeleton (e.g. duplicate joint names).
-    #[error("invalid hierarchy: {0}")]
+    #[error("invalid hierarchy")]
     Skeleton(#[from] SkeletonError),
     /// Reading or writing failed.
-    #[error("I/O error: {0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
 }

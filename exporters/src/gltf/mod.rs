@@ -84,7 +84,7 @@ impl GltfOptions {
 #[derive(Debug, Error)]
 pub enum GltfError {
     /// The motion does not fit the skeleton, or is invalid.
-    #[error("invalid motion: {0}")]
+    #[error("invalid motion")]
     Motion(#[from] MotionError),
     /// The motion has no frames.
     #[error("the motion has no frames; a glTF animation needs at least one key")]
@@ -104,7 +104,7 @@ pub enum GltfError {
     #[error("the skeleton has {0} joints; at most 65 535 fit in JOINTS_0")]
     TooManyJoints(usize),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("cannot read or write {path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -118,6 +118,6 @@ pub enum GltfError {
     #[error("cannot import: {0}")]
     Import(String),
     /// The imported hierarchy is not a valid skeleton.
-    #[error("invalid skeleton in glTF: {0}")]
+    #[error("invalid skeleton in glTF")]
     Skeleton(#[from] crate::SkeletonError),
 }

@@ -61,7 +61,7 @@ impl Default for UsdOptions {
 #[derive(Debug, Error)]
 pub enum UsdError {
     /// The motion does not fit the skeleton, or is invalid.
-    #[error("invalid motion: {0}")]
+    #[error("invalid motion")]
     Motion(#[from] MotionError),
     /// The motion has no frames.
     #[error("the motion has no frames; a SkelAnimation needs at least one time sample")]
@@ -70,6 +70,6 @@ pub enum UsdError {
     #[error(transparent)]
     Camera(#[from] CameraError),
     /// Writing failed.
-    #[error("I/O error: {0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
 }

@@ -25,6 +25,7 @@ use crate::cli::batch::{
     check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary, Job,
     Status, SummaryNumbers, SummaryRow,
 };
+use crate::cli::exit::Lib;
 use crate::output::Overwrite;
 
 /// Most sequences run at once when `--jobs` is not given, whatever the core count. Each sequence's pipeline
@@ -44,7 +45,7 @@ const TICK: Duration = Duration::from_millis(200);
 pub fn run(args: &Args, settings: &Settings) -> Result<()> {
     let jobs = plan(args)?;
     if let Some(p) = &args.summary {
-        check_summary_path(p, settings.overwrite)?;
+        check_summary_path(p, settings.overwrite).lib()?;
     }
     let total = jobs.len();
     let started = Instant::now();
@@ -138,7 +139,7 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
         print_table(&rows, started.elapsed().as_secs_f64(), workers);
     }
     if let Some(p) = &args.summary {
-        write_summary(p, &rows, settings.overwrite)?;
+        write_summary(p, &rows, settings.overwrite).lib()?;
     }
     let failed = rows.iter().filter(|r| r.status == Status::Failed).count();
     if failed > 0 {
@@ -153,7 +154,7 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
 /// The jobs of this command: from the manifest or the inputs, then this shard's share.
 fn plan(args: &Args) -> Result<Vec<Job>> {
     let jobs = if let Some(m) = &args.manifest {
-        read_manifest(m)?
+        read_manifest(m).lib()?
     } else {
         let Some(out) = &args.output else {
             bail!("a batch needs --output, the folder that gets one folder per sequence");

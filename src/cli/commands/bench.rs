@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
+use crate::cli::exit::Lib;
 use crate::io::{self, InputConfig, Sequence};
 use crate::output::Overwrite;
 use crate::pipeline::{self, PipelineConfig, Stage};
@@ -73,7 +74,7 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
     let mut seq: Option<Sequence> = None;
     for _ in 0..runs.max(1) {
         let t = Instant::now();
-        let s = io::open(path, &InputConfig::default())?;
+        let s = io::open(path, &InputConfig::default()).lib()?;
         let decode = t.elapsed().as_secs_f64();
         best_decode = best_decode.min(decode);
         let mut stages: Vec<(Stage, f64)> = Vec::new();
@@ -84,6 +85,7 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
                 stages.push((st, started.elapsed().as_secs_f64()));
             }
         })
+        .lib()
         .with_context(|| format!("cannot capture {}", path.display()))?;
         if let Some((st, started)) = current {
             stages.push((st, started.elapsed().as_secs_f64()));
@@ -119,8 +121,9 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
     if let Some(dir) = &args.peak_of {
-        let seq = io::open(dir, &InputConfig::default())?;
+        let seq = io::open(dir, &InputConfig::default()).lib()?;
         pipeline::run(&seq, &PipelineConfig::default(), &mut |_| {})
+            .lib()
             .with_context(|| format!("cannot capture {}", dir.display()))?;
         println!(
             "{}",
@@ -135,9 +138,9 @@ pub fn run(args: &Args) -> Result<()> {
         format: FrameFormat::Jpg,
         ..SynthConfig::default()
     };
-    let out = synth::render(&cfg)?;
+    let out = synth::render(&cfg).lib()?;
     let dir = tmp.join("synth-720x576");
-    synth::write(&out, &cfg, &dir, Overwrite::Force, &|| {})?;
+    synth::write(&out, &cfg, &dir, Overwrite::Force, &|| {}).lib()?;
     let mut rows = vec![time_input("synthetic 720x576 JPEG", &dir, args.runs)?];
     let sample = args
         .sample
@@ -155,7 +158,14 @@ pub fn run(args: &Args) -> Result<()> {
             };
             let dir = tmp.join(format!("synth-{frames}"));
             // Render and write, then free the renderer's frames before measuring.
-            synth::write(&synth::render(&cfg)?, &cfg, &dir, Overwrite::Force, &|| {})?;
+            synth::write(
+                &synth::render(&cfg).lib()?,
+                &cfg,
+                &dir,
+                Overwrite::Force,
+                &|| {},
+            )
+            .lib()?;
             let out = std::process::Command::new(std::env::current_exe()?)
                 .arg("bench")
                 .arg("--peak-of")

@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::batch;
 use crate::capture::Capture;
 use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
+use crate::cli::exit::Lib;
 use crate::io::{self, InputConfig};
 use crate::output::export::{write_all, ExportConfig, Format};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
@@ -154,7 +155,7 @@ pub(crate) fn capture_one(
     progress: &mut dyn FnMut(String),
 ) -> Result<Captured> {
     // Refuse an existing output before any work is done.
-    let staged = StagedDir::new(target.output, settings.overwrite)?;
+    let staged = StagedDir::new(target.output, settings.overwrite).lib()?;
     progress(format!("reading {}", target.input.display()));
     let seq = io::open(
         target.input,
@@ -162,7 +163,8 @@ pub(crate) fn capture_one(
             fps: target.fps,
             keep_colour: false,
         },
-    )?;
+    )
+    .lib()?;
     let cfg = PipelineConfig {
         height_m: target.height_m,
         ..PipelineConfig::default()
@@ -177,6 +179,7 @@ pub(crate) fn capture_one(
         last = Instant::now();
         progress(format!("{} ({} frames)", stage.label(), seq.info.frames));
     })
+    .lib()
     .with_context(|| format!("cannot capture {}", target.input.display()))?;
     if let Some(s) = current {
         timings.push((s, last.elapsed().as_secs_f64()));
@@ -184,7 +187,7 @@ pub(crate) fn capture_one(
     progress("writing results".into());
     let capture = out.capture;
     let json = serde_json::to_vec_pretty(&capture)?;
-    write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json)?;
+    write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json).lib()?;
     if !settings.formats.is_empty() {
         let rig = rig::build(
             &capture,
@@ -192,17 +195,19 @@ pub(crate) fn capture_one(
                 arms: settings.arms,
                 ..RigConfig::default()
             },
-        )?;
+        )
+        .lib()?;
         let export = ExportConfig {
             formats: settings.formats.clone(),
             ..ExportConfig::default()
         };
-        write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse)?;
+        write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse).lib()?;
     }
     progress("writing report.html".into());
     crate::report::html::write(&staged.path().join("report.html"), &capture, target.input)
+        .lib()
         .context("cannot write report.html")?;
-    let dir = staged.commit()?;
+    let dir = staged.commit().lib()?;
     Ok(Captured {
         capture,
         dir,

@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 
 use crate::analysis::eval::{evaluate, table, Evaluation};
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 
 /// Arguments of `gaitcap eval`.
 #[derive(Debug, clap::Args)]
@@ -68,7 +69,7 @@ fn truth_for(capture: &Path) -> Result<Option<PathBuf>> {
     if beside.is_file() {
         return Ok(Some(beside));
     }
-    let c = Capture::read(capture)?;
+    let c = Capture::read(capture).lib()?;
     let input = c.extras.input.as_deref().map(PathBuf::from);
     Ok(input.map(|i| i.join("truth.json")).filter(|t| t.is_file()))
 }
@@ -81,8 +82,8 @@ fn truth_for(capture: &Path) -> Result<Option<PathBuf>> {
 pub fn run(args: &Args) -> Result<()> {
     let mut results: Vec<(String, Evaluation)> = Vec::new();
     for (cap, truth) in pairs(&args.paths)? {
-        let c = Capture::read(&cap)?;
-        let t = Capture::read(&truth)?;
+        let c = Capture::read(&cap).lib()?;
+        let t = Capture::read(&truth).lib()?;
         if t.per_frame.iter().all(|f| f.visible.is_none()) {
             bail!(
                 "{}: not a ground-truth file (no `visible` flags)",

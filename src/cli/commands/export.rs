@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 use crate::output::export::{write_all, ExportConfig, Format, Units};
 use crate::output::Overwrite;
 use crate::rig::{self, Arms, RigConfig};
@@ -46,7 +47,7 @@ pub struct Args {
 /// If the capture cannot be read or rigged, or a file cannot be written.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
-    let capture = Capture::read(&args.capture)?;
+    let capture = Capture::read(&args.capture).lib()?;
     let cfg = RigConfig {
         arms: args.arms,
         in_place: args.in_place,
@@ -54,6 +55,7 @@ pub fn run(args: &Args) -> Result<()> {
         ..RigConfig::default()
     };
     let rig = rig::build(&capture, &cfg)
+        .lib()
         .with_context(|| format!("cannot rig {}", args.capture.display()))?;
     let export = ExportConfig {
         formats: args.format.clone(),
@@ -66,7 +68,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         Overwrite::Refuse
     };
-    let written = write_all(&args.output, &rig, &capture, &export, overwrite)?;
+    let written = write_all(&args.output, &rig, &capture, &export, overwrite).lib()?;
     let shown: Vec<String> = written
         .iter()
         .filter(|p| p.parent() == Some(args.output.as_path()))

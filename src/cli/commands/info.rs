@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use crate::cli::exit::Lib;
 use crate::io::{FrameStream, InputConfig};
 
 /// Arguments of `gaitcap info`.
@@ -32,12 +33,12 @@ pub fn run(args: &Args) -> Result<()> {
         fps: args.fps,
         keep_colour: false,
     };
-    let mut stream = FrameStream::open(&args.input, &config)?;
+    let mut stream = FrameStream::open(&args.input, &config).lib()?;
     let mut info = stream.info().clone();
     if args.check {
         let mut n = 0;
         for frame in stream.by_ref() {
-            frame?;
+            frame.lib()?;
             n += 1;
         }
         info.frames = n;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 use crate::io::{FrameStream, InputConfig};
 use crate::output::{OutputError, Overwrite, StagedDir};
 use crate::report::overlay::{draw_frame, draw_missing, VideoWriter};
@@ -34,7 +35,7 @@ pub struct Args {
 /// If the capture or frames cannot be read, they do not match, or an output cannot be written.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
-    let capture = Capture::read(&args.capture)?;
+    let capture = Capture::read(&args.capture).lib()?;
     let overwrite = if args.force {
         Overwrite::Force
     } else {
@@ -44,7 +45,7 @@ pub fn run(args: &Args) -> Result<()> {
         fps: Some(capture.source.fps),
         keep_colour: true,
     };
-    let stream = FrameStream::open(&args.frames, &config)?;
+    let stream = FrameStream::open(&args.frames, &config).lib()?;
     let info = stream.info().clone();
     if (info.width, info.height)
         != (
@@ -70,7 +71,7 @@ pub fn run(args: &Args) -> Result<()> {
             .into());
         }
     }
-    let staged = StagedDir::new(&args.output, overwrite)?;
+    let staged = StagedDir::new(&args.output, overwrite).lib()?;
     let video_tmp = args.video.as_ref().map(|v| {
         let name = v
             .file_name()
@@ -90,7 +91,7 @@ pub fn run(args: &Args) -> Result<()> {
     let mut n = 0;
     let result = (|| -> Result<()> {
         for frame in stream {
-            let frame = frame?;
+            let frame = frame.lib()?;
             let mut rgb = frame.colour.context("colour frames were asked for")?;
             match capture.frame(frame.index) {
                 Some(rec) => draw_frame(&mut rgb, &capture, rec),
@@ -135,7 +136,7 @@ pub fn run(args: &Args) -> Result<()> {
             return Err(e.into());
         }
     }
-    let out = staged.commit()?;
+    let out = staged.commit().lib()?;
     if let (Some(v), Some(t)) = (&args.video, &video_tmp) {
         std::fs::rename(t, v).with_context(|| format!("cannot write {}", v.display()))?;
         println!(

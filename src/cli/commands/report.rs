@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 use crate::output::OutputError;
 use crate::report::html;
 
@@ -37,8 +38,9 @@ pub fn run(args: &Args) -> Result<()> {
         }
         .into());
     }
-    let capture = Capture::read(&args.capture)?;
+    let capture = Capture::read(&args.capture).lib()?;
     html::write(&args.output, &capture, &args.frames)
+        .lib()
         .with_context(|| format!("cannot write the report {}", args.output.display()))?;
     println!("wrote {}", args.output.display());
     Ok(())

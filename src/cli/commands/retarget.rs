@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 use crate::output::Overwrite;
 use crate::retarget::{self, MapFile, Preset, RetargetOptions, RigUnits};
 use crate::rig::{self, Arms, RigConfig};
@@ -49,8 +50,8 @@ pub struct Args {
 /// If the capture, rig or map cannot be read, the map misses required bones, or the output cannot be written.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
-    let format = retarget::OutputFormat::of(&args.output)?;
-    let capture = Capture::read(&args.capture)?;
+    let format = retarget::OutputFormat::of(&args.output).lib()?;
+    let capture = Capture::read(&args.capture).lib()?;
     let source = rig::build(
         &capture,
         &RigConfig {
@@ -58,6 +59,7 @@ pub fn run(args: &Args) -> Result<()> {
             ..RigConfig::default()
         },
     )
+    .lib()
     .with_context(|| format!("cannot rig {}", args.capture.display()))?;
     let mut source = source;
     if format == retarget::OutputFormat::Bvh {
@@ -65,21 +67,22 @@ pub fn run(args: &Args) -> Result<()> {
         // (interpolating after the foot pass could put a foot through the floor).
         source.motion = source.motion.to_contiguous();
     }
-    let target = retarget::load_rig(&args.rig, args.rig_units)?;
-    let file = args.map.as_deref().map(MapFile::read).transpose()?;
+    let target = retarget::load_rig(&args.rig, args.rig_units).lib()?;
+    let file = args.map.as_deref().map(MapFile::read).transpose().lib()?;
     let map = retarget::bone_map::resolve(&target.skeleton, args.preset, file.as_ref())
+        .lib()
         .with_context(|| format!("cannot map the bones of {}", args.rig.display()))?;
     let options = RetargetOptions {
         foot_ik: !args.no_foot_ik,
         root_from_feet: !args.keep_source_root,
     };
-    let result = retarget::retarget(&source, &target.skeleton, &map, &options)?;
+    let result = retarget::retarget(&source, &target.skeleton, &map, &options).lib()?;
     let overwrite = if args.force {
         Overwrite::Force
     } else {
         Overwrite::Refuse
     };
-    let written = retarget::write_output(&args.output, &target, &result, overwrite)?;
+    let written = retarget::write_output(&args.output, &target, &result, overwrite).lib()?;
     let r = &result.report;
     println!(
         "retargeted {} frames onto {} ({} bones, {} mapped by {}); root scale {:.3}",

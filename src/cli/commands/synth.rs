@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::cli::exit::Lib;
 use crate::output::Overwrite;
 use crate::synth::{self, Background, FrameFormat, SynthConfig, Trousers, WalkDirection};
 
@@ -147,13 +148,13 @@ pub fn run(args: &Args) -> Result<()> {
         }
         .into());
     }
-    let out = synth::render(&config)?;
+    let out = synth::render(&config).lib()?;
     let bar = ProgressBar::new(config.frames as u64);
     bar.set_style(
         ProgressStyle::with_template("writing {bar:30} {pos}/{len} frames")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let dir = synth::write(&out, &config, &args.output, overwrite, &|| bar.inc(1))?;
+    let dir = synth::write(&out, &config, &args.output, overwrite, &|| bar.inc(1)).lib()?;
     bar.finish_and_clear();
     eprintln!(
         "wrote {} frames, masks and truth.json to {}",
