@@ -45,18 +45,20 @@ pub enum ConfigError {
 /// Reads settings from a TOML file; keys it does not hold keep their defaults.
 ///
 /// # Errors
-/// [`ConfigError::Read`], [`ConfigError::Parse`] (naming an unknown key), or [`ConfigError::Range`].
+/// [`ConfigError::Read`], or [`ConfigError::Parse`] naming the file and an unknown key or a setting out of
+/// range.
 pub fn read(path: &Path) -> Result<PipelineConfig, ConfigError> {
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    from_toml(&text).map_err(|e| match e {
-        ConfigError::Parse { message, .. } => ConfigError::Parse {
-            path: path.to_path_buf(),
-            message,
+    // Every problem of the file is told with its name.
+    from_toml(&text).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: match e {
+            ConfigError::Parse { message, .. } => message,
+            other => other.to_string(),
         },
-        other => other,
     })
 }
 
@@ -80,4 +82,31 @@ pub fn from_toml(text: &str) -> Result<PipelineConfig, ConfigError> {
 /// otherwise.
 pub fn to_toml(cfg: &PipelineConfig) -> Result<String, toml::ser::Error> {
     toml::to_string(cfg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printed_settings_read_back_to_the_same_settings() {
+        let mut cfg = PipelineConfig {
+            height_m: 1.62,
+            ..PipelineConfig::default()
+        };
+        cfg.global.lag_s *= 1.5;
+        let text = to_toml(&cfg).unwrap();
+        assert_eq!(from_toml(&text).unwrap(), cfg);
+        assert_eq!(from_toml("").unwrap(), PipelineConfig::default());
+    }
+
+    #[test]
+    fn unknown_keys_and_values_out_of_range_are_refused() {
+        let e = from_toml("[global]\nlag = 2\n").unwrap_err();
+        assert!(e.to_string().contains("unknown field `lag`"), "{e}");
+        let e = from_toml("height_m = 7\n").unwrap_err();
+        assert!(e.to_string().contains("setting `height_m` is 7"), "{e}");
+        let e = from_toml("[global]\nlag_s = -1.0\n").unwrap_err();
+        assert!(e.to_string().contains("`global.lag_s` is -1"), "{e}");
+    }
 }

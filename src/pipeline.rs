@@ -25,7 +25,7 @@ pub const SNAKE_BLUR: f64 = 0.004;
 
 /// Every stage's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PipelineConfig {
     /// The walker's height in metres (sets the pixel-to-metre scale).
     pub height_m: f64,
@@ -232,7 +232,12 @@ pub fn run(
     let tracked = choice.tracked;
     let first = contour::adapt(&input(&evidence, &tracked, &gait, cfg), &cfg.contour);
     // The paper's second pass: re-estimate the skeletal model from the contours, then adapt again.
-    let params = refit(&m, choice.params, &first);
+    let params = refit(
+        &m,
+        choice.params,
+        &first,
+        (&cfg.model.fit, &cfg.contour.refit),
+    );
     let model_frames: Vec<RigidFrame> = (0..gait.track.frames.len())
         .map(|k| m.pose(&params, k))
         .collect();

@@ -73,13 +73,27 @@ fn error_texts() {
     let d = dir.path();
     std::fs::write(d.join("not-a-capture.json"), "{\"format\": 3}").unwrap();
     std::fs::write(d.join("rig.bvh"), "HIERARCHY\nROOT").unwrap();
+    std::fs::write(d.join("typo.toml"), "[global]\nlag_seconds = 0.2\n").unwrap();
+    std::fs::write(
+        d.join("range.toml"),
+        "[preprocess]\nbackground_step_s = -1.0\n",
+    )
+    .unwrap();
     std::fs::create_dir(d.join("taken")).unwrap();
     std::fs::write(d.join("taken/capture.json"), "{}").unwrap();
     let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain");
     let sample = sample.to_str().unwrap();
     let capture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/normative/capture.json");
     let capture = capture.to_str().unwrap();
-    let cases: [(&str, Vec<&str>); 9] = [
+    let cases: [(&str, Vec<&str>); 11] = [
+        (
+            "error-config-unknown-key",
+            vec!["capture", sample, "-o", "out", "--config", "typo.toml"],
+        ),
+        (
+            "error-config-range",
+            vec!["capture", sample, "-o", "out", "--config", "range.toml"],
+        ),
         ("error-unknown-option", vec!["capture", "--nope"]),
         (
             "error-missing-input",
@@ -114,4 +128,43 @@ fn error_texts() {
     for (name, args) in cases {
         check(name, &run(d, &args));
     }
+}
+
+#[test]
+fn printed_settings_reproduce_the_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain");
+    let capture = |args: &[&str]| {
+        let out = gaitcap()
+            .current_dir(d)
+            .arg("capture")
+            .arg(&sample)
+            .args(["--format", "none", "-q"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let printed = capture(&["--print-config", "--height-m", "1.62"]);
+    let text = String::from_utf8(printed).unwrap();
+    assert!(text.contains("height_m = 1.62"), "{text}");
+    assert!(
+        text.contains("[global]") && text.contains("[contour.refit]"),
+        "{text}"
+    );
+    std::fs::write(d.join("settings.toml"), &text).unwrap();
+    capture(&["-o", "a", "--height-m", "1.62"]);
+    capture(&["-o", "b", "--config", "settings.toml"]);
+    let read = |f: &str| std::fs::read(d.join(f).join("capture.json")).unwrap();
+    assert_eq!(
+        read("a"),
+        read("b"),
+        "the printed settings give the same capture"
+    );
 }

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 /// Heights above the floor and segment lengths, as fractions of stature.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Proportions {
     /// Hip joint (greater trochanter) height: 0.530 H.
     pub hip_height: f64,

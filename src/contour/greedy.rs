@@ -27,6 +27,7 @@ use crate::io::plane::Plane;
 
 /// Weights and search settings of the snake (the paper: "determined empirically").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SnakeWeights {
     /// Continuity weight alpha (Williams & Shah: 1).
     pub alpha: f64,

@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
+use self::reestimate::RefitConfig;
 use crate::body::angles::{segment_angle_deg, wrap_deg};
 use crate::body::body2d::{leg_outline, LegWidths};
 use crate::body::Direction;
@@ -37,6 +38,7 @@ use crate::model::occlusion::Occlusion;
 
 /// Settings of the contour stage.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ContourConfig {
     /// Snake weights for the legs (Eqs. 6, 8).
     pub leg_weights: SnakeWeights,
@@ -51,6 +53,8 @@ pub struct ContourConfig {
     pub max_iterations: usize,
     /// Stop when fewer than this fraction of all points moved in an iteration (docs/method.md 4: about 2 %).
     pub converged_fraction: f64,
+    /// The re-estimation of the model from the first pass's contours.
+    pub refit: RefitConfig,
 }
 
 impl Default for ContourConfig {
@@ -65,6 +69,7 @@ impl Default for ContourConfig {
             body_points: 24,
             max_iterations: 40,
             converged_fraction: 0.02,
+            refit: RefitConfig::default(),
         }
     }
 }

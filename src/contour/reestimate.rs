@@ -68,31 +68,73 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
         .sum()
 }
 
+/// Settings of the re-estimation of the model from the contours.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RefitConfig {
+    /// Rounds of coordinate descent (default 12).
+    pub rounds: usize,
+    /// Bounds on the joint amplitude scales (default 0.4-1.8: wider than the rigid fit's, the contours
+    /// measure the angles directly).
+    pub scale_bounds: [f64; 2],
+    /// First step of the heel-strike time, fraction of the gait period (default 0.02, half the rigid fit's:
+    /// the re-estimation starts from it).
+    pub heel_strike_step: f64,
+    /// First step of the gait period, fraction of itself (default 0.005).
+    pub period_step: f64,
+    /// First step of the joint offsets, degrees (default 2).
+    pub offset_step_deg: f64,
+    /// First step of the joint amplitude scales and the knee's swing scale (default 0.05).
+    pub scale_step: f64,
+}
+
+impl Default for RefitConfig {
+    fn default() -> Self {
+        Self {
+            rounds: 12,
+            scale_bounds: [0.4, 1.8],
+            heel_strike_step: 0.02,
+            period_step: 0.005,
+            offset_step_deg: 2.0,
+            scale_step: 0.05,
+        }
+    }
+}
+
 /// Re-fits the model's parameters to the measured angles (coordinate descent from `start`, minimising the
-/// confidence-weighted squared angle error).
-pub fn refit(model: &Model<'_>, start: GaitParams, contours: &[ContourFrame]) -> GaitParams {
+/// confidence-weighted squared angle error). The gait period and the knee's swing scale keep within the
+/// rigid fit's bounds (`fit`).
+pub fn refit(
+    model: &Model<'_>,
+    start: GaitParams,
+    contours: &[ContourFrame],
+    (fit, cfg): (&FitConfig, &RefitConfig),
+) -> GaitParams {
     let period = model.track.period_frames;
-    // The knee's swing hump within the rigid fit's bounds.
-    let [swing_lo, swing_hi] = FitConfig::default().knee_swing_bounds;
+    let [swing_lo, swing_hi] = fit.knee_swing_bounds;
+    let [period_lo, period_hi] = fit.period_bounds;
+    let [scale_lo, scale_hi] = cfg.scale_bounds;
     let mut steps = [
-        (Param::HeelStrike, 0.02 * period),
-        (Param::Period, 0.005 * period),
-        (Param::HipOffset, 2.0),
-        (Param::HipScale, 0.05),
-        (Param::KneeOffset, 2.0),
-        (Param::KneeScale, 0.05),
-        (Param::AnkleOffset, 2.0),
-        (Param::AnkleScale, 0.05),
-        (Param::KneeSwing, 0.05),
+        (Param::HeelStrike, cfg.heel_strike_step * period),
+        (Param::Period, cfg.period_step * period),
+        (Param::HipOffset, cfg.offset_step_deg),
+        (Param::HipScale, cfg.scale_step),
+        (Param::KneeOffset, cfg.offset_step_deg),
+        (Param::KneeScale, cfg.scale_step),
+        (Param::AnkleOffset, cfg.offset_step_deg),
+        (Param::AnkleScale, cfg.scale_step),
+        (Param::KneeSwing, cfg.scale_step),
     ];
     let clamp = |q: &mut GaitParams| {
-        q.period_frames = q.period_frames.clamp(0.85 * period, 1.15 * period);
+        q.period_frames = q
+            .period_frames
+            .clamp(period_lo * period, period_hi * period);
         for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
-            adj.scale = adj.scale.clamp(0.4, 1.8);
+            adj.scale = adj.scale.clamp(scale_lo, scale_hi);
         }
         q.knee.swing_scale = q.knee.swing_scale.clamp(swing_lo, swing_hi);
     };
-    coordinate_descent(start, &mut steps, 12, clamp, |q| {
+    coordinate_descent(start, &mut steps, cfg.rounds, clamp, |q| {
         -misfit(model, q, contours)
     })
     .1

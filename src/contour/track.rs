@@ -24,6 +24,7 @@ use crate::model::occlusion::Occlusion;
 
 /// Settings of the pose tracking.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrackConfig {
     /// Thigh-angle offsets searched: +- this many degrees about the model.
     pub hip_range_deg: f64,

@@ -65,7 +65,7 @@ use crate::preprocess::{MotionEdges, Throughput};
 
 /// Where the outer-leg-region signal is measured, in units of the walker's height H.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct LegRegion {
     /// Top of the region above the floor (default 0.09 H: the feet and ankles, Winter's ankle height
     /// 0.039 H plus the shoe). The feet spread most between steps, and they lie on the walker's own ground
@@ -92,7 +92,7 @@ impl Default for LegRegion {
 /// Settings of the global-motion stage. Sizes are in walker heights, times in seconds only where the gait
 /// period is not known yet, so the defaults hold at any resolution and frame rate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GlobalConfig {
     /// Slowest walking speed searched, statures per second (default 0.25; walking is 0.8-1.9 m/s at 1.5-1.95
     /// m stature, 0.41-1.27 H/s, `docs/method.md` §1.2/§3.3, widened for slow gait).

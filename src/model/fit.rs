@@ -209,6 +209,7 @@ pub struct RigidFrame {
 
 /// Settings of the fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FitConfig {
     /// Points per outline side used in the score.
     pub outline_points: usize,
@@ -238,6 +239,47 @@ pub struct FitConfig {
     /// Bounds on [`JointAdjust::swing_scale`]: a stiff-knee gait flexes about 0.6 of the normal 60 deg in
     /// swing; 1.5 reaches 85 deg, beyond normal walking's fastest.
     pub knee_swing_bounds: [f64; 2],
+    /// Bounds on the fitted gait period, fractions of the period global motion found (default 0.85-1.15;
+    /// the re-estimation from the contours keeps to the same bounds).
+    pub period_bounds: [f64; 2],
+    /// Bound on the pelvis offset from the global track, fraction of the walker's height (default 0.1).
+    pub pelvis_offset_bound: f64,
+    /// First step sizes of the coordinate descent (each step shrinks as the descent converges).
+    pub steps: FitSteps,
+}
+
+/// First step sizes of the rigid fit's coordinate descent over [`GaitParams`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FitSteps {
+    /// Heel-strike time, fraction of the gait period (default 0.04).
+    pub heel_strike: f64,
+    /// Gait period, fraction of itself (default 0.01).
+    pub period: f64,
+    /// Pelvis offset (x and y), fraction of the walker's height (default 0.01).
+    pub pelvis: f64,
+    /// Joint offsets, degrees (default 3).
+    pub offset_deg: f64,
+    /// Joint amplitude scales (default 0.1).
+    pub scale: f64,
+    /// The knee's timing shift, fraction of the cycle (default 0.01).
+    pub knee_shift: f64,
+    /// The knee's swing scale (default 0.1).
+    pub knee_swing: f64,
+}
+
+impl Default for FitSteps {
+    fn default() -> Self {
+        Self {
+            heel_strike: 0.04,
+            period: 0.01,
+            pelvis: 0.01,
+            offset_deg: 3.0,
+            scale: 0.1,
+            knee_shift: 0.01,
+            knee_swing: 0.1,
+        }
+    }
 }
 
 impl Default for FitConfig {
@@ -253,6 +295,9 @@ impl Default for FitConfig {
             knee_shift_bound: 0.06,
             knee_swing: true,
             knee_swing_bounds: [0.6, 1.5],
+            period_bounds: [0.85, 1.15],
+            pelvis_offset_bound: 0.1,
+            steps: FitSteps::default(),
         }
     }
 }
@@ -520,8 +565,9 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
     let [lo, hi] = cfg.knee_swing_bounds;
     p.knee.swing_scale = p.knee.swing_scale.clamp(lo, hi);
     let t = track.period_frames;
-    p.period_frames = p.period_frames.clamp(0.85 * t, 1.15 * t);
-    let bound = 0.1 * track.height_px;
+    let [lo, hi] = cfg.period_bounds;
+    p.period_frames = p.period_frames.clamp(lo * t, hi * t);
+    let bound = cfg.pelvis_offset_bound * track.height_px;
     for o in &mut p.pelvis_offset_px {
         *o = o.clamp(-bound, bound);
     }
@@ -647,24 +693,25 @@ pub fn refine(
     let track = model.track;
     let period = track.period_frames;
     let h = track.height_px;
+    let st = &cfg.steps;
     let mut steps = vec![
-        (Param::HeelStrike, 0.04 * period),
-        (Param::Period, 0.01 * period),
-        (Param::PelvisX, 0.01 * h),
-        (Param::PelvisY, 0.01 * h),
-        (Param::HipOffset, 3.0),
-        (Param::HipScale, 0.1),
-        (Param::KneeOffset, 3.0),
-        (Param::KneeScale, 0.1),
-        (Param::AnkleOffset, 3.0),
-        (Param::AnkleScale, 0.1),
+        (Param::HeelStrike, st.heel_strike * period),
+        (Param::Period, st.period * period),
+        (Param::PelvisX, st.pelvis * h),
+        (Param::PelvisY, st.pelvis * h),
+        (Param::HipOffset, st.offset_deg),
+        (Param::HipScale, st.scale),
+        (Param::KneeOffset, st.offset_deg),
+        (Param::KneeScale, st.scale),
+        (Param::AnkleOffset, st.offset_deg),
+        (Param::AnkleScale, st.scale),
     ];
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
-        steps.push((Param::KneeShift, 0.01));
+        steps.push((Param::KneeShift, st.knee_shift));
     }
     if cfg.knee_swing {
-        steps.push((Param::KneeSwing, 0.1));
+        steps.push((Param::KneeSwing, st.knee_swing));
     }
     coordinate_descent(
         start,

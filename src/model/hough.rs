@@ -26,6 +26,7 @@ const MIN_BAND_FRACTION: f64 = 0.3;
 
 /// Hough settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HoughConfig {
     /// Half range of line orientations searched about the model's segment angle, degrees (docs/method.md: 10-15).
     pub theta_half_range_deg: f64,

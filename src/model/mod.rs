@@ -33,6 +33,7 @@ use crate::preprocess::MotionEdges;
 
 /// Settings of the gait model.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModelConfig {
     /// Body proportions (Winter's).
     pub proportions: Proportions,

@@ -17,6 +17,7 @@ use crate::body::Proportions;
 
 /// Settings of the occlusion model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct OcclusionConfig {
     /// Phase bins over one cycle (50 = the normative data's 2 % steps).
     pub phases: usize,

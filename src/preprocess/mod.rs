@@ -37,7 +37,7 @@ use crate::io::{Sequence, SequenceInfo};
 
 /// Pre-processing settings. Times are in seconds, so the defaults hold at any frame rate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PreprocessConfig {
     /// Half-width of the temporal-median window, seconds (default 1.0: ±25 frames at 25 fps). A pixel must be
     /// covered by the walker for less than half the window to be background; a stance foot covers it ~0.6 s.

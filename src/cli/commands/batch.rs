@@ -184,7 +184,7 @@ fn capture_job(job: &Job, args: &Args, settings: &Settings) -> SummaryRow {
     let target = Target {
         input: &job.input,
         output: &job.output,
-        height_m: job.height_m.unwrap_or(args.height_m),
+        height_m: job.height_m.unwrap_or(settings.pipeline.height_m),
         fps: job.fps.or(args.fps),
     };
     let result = catch_unwind(AssertUnwindSafe(|| {

@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
+use super::capture::SettingsArgs;
 use crate::cli::exit::Lib;
 use crate::io::{self, InputConfig, Sequence};
 use crate::output::Overwrite;
@@ -37,6 +38,8 @@ pub struct Args {
     /// memory scan runs each size in a fresh process, so earlier allocations do not count)
     #[arg(long, hide = true)]
     pub peak_of: Option<PathBuf>,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
 }
 
 /// One input's timings.
@@ -67,7 +70,7 @@ fn peak_memory_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
+fn time_input(name: &str, path: &Path, runs: usize, pipe: &PipelineConfig) -> Result<Row> {
     let mut best_decode = f64::MAX;
     let mut best_total = f64::MAX;
     let mut best_stages: Vec<(Stage, f64)> = Vec::new();
@@ -80,7 +83,7 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
         let mut stages: Vec<(Stage, f64)> = Vec::new();
         let mut current: Option<(Stage, Instant)> = None;
         let t = Instant::now();
-        pipeline::run(&s, &PipelineConfig::default(), &mut |stage| {
+        pipeline::run(&s, pipe, &mut |stage| {
             if let Some((st, started)) = current.replace((stage, Instant::now())) {
                 stages.push((st, started.elapsed().as_secs_f64()));
             }
@@ -120,9 +123,13 @@ fn time_input(name: &str, path: &Path, runs: usize) -> Result<Row> {
 /// If the synthetic sequence cannot be written or an input cannot be captured.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
+    let pipe = args.settings.pipeline(None)?;
+    if args.settings.print(&pipe)? {
+        return Ok(());
+    }
     if let Some(dir) = &args.peak_of {
         let seq = io::open(dir, &InputConfig::default()).lib()?;
-        pipeline::run(&seq, &PipelineConfig::default(), &mut |_| {})
+        pipeline::run(&seq, &pipe, &mut |_| {})
             .lib()
             .with_context(|| format!("cannot capture {}", dir.display()))?;
         println!(
@@ -141,13 +148,18 @@ pub fn run(args: &Args) -> Result<()> {
     let out = synth::render(&cfg).lib()?;
     let dir = tmp.join("synth-720x576");
     synth::write(&out, &cfg, &dir, Overwrite::Force, &|| {}).lib()?;
-    let mut rows = vec![time_input("synthetic 720x576 JPEG", &dir, args.runs)?];
+    let mut rows = vec![time_input(
+        "synthetic 720x576 JPEG",
+        &dir,
+        args.runs,
+        &pipe,
+    )?];
     let sample = args
         .sample
         .clone()
         .or_else(|| Some(PathBuf::from("samples/synth-plain")).filter(|p| p.exists()));
     if let Some(s) = &sample {
-        rows.push(time_input(&s.display().to_string(), s, args.runs)?);
+        rows.push(time_input(&s.display().to_string(), s, args.runs, &pipe)?);
     }
     let mut memory = Vec::new();
     if args.memory {
@@ -166,10 +178,12 @@ pub fn run(args: &Args) -> Result<()> {
                 &|| {},
             )
             .lib()?;
-            let out = std::process::Command::new(std::env::current_exe()?)
-                .arg("bench")
-                .arg("--peak-of")
-                .arg(&dir)
+            let mut measure = std::process::Command::new(std::env::current_exe()?);
+            measure.arg("bench").arg("--peak-of").arg(&dir);
+            if let Some(file) = &args.settings.config {
+                measure.arg("--config").arg(file);
+            }
+            let out = measure
                 .output()
                 .context("cannot run the memory measurement")?;
             if !out.status.success() {

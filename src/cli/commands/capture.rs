@@ -15,10 +15,11 @@ use super::batch;
 use crate::capture::Capture;
 use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::cli::exit::Lib;
+use crate::config;
 use crate::io::{self, InputConfig};
 use crate::output::export::{write_all, ExportConfig, Format};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
-use crate::pipeline::{self, PipelineConfig, Stage, DEFAULT_HEIGHT_M};
+use crate::pipeline::{self, PipelineConfig, Stage};
 use crate::rig::{self, Arms, RigConfig};
 
 /// Arguments of `gaitcap capture`.
@@ -28,7 +29,7 @@ pub struct Args {
     /// Sequences: frame folders (PNG/JPEG) or videos (mp4, avi, mov, mkv, webm), or folders of sequences
     #[arg(
         value_name = "INPUT",
-        required_unless_present = "manifest",
+        required_unless_present_any = ["manifest", "print_config"],
         conflicts_with = "manifest"
     )]
     pub inputs: Vec<PathBuf>,
@@ -37,7 +38,7 @@ pub struct Args {
     #[arg(
         short,
         long,
-        required_unless_present = "manifest",
+        required_unless_present_any = ["manifest", "print_config"],
         conflicts_with = "manifest"
     )]
     pub output: Option<PathBuf>,
@@ -57,9 +58,10 @@ pub struct Args {
     /// Write a batch summary, one row per sequence: `.csv` or `.jsonl`
     #[arg(long, value_name = "FILE")]
     pub summary: Option<PathBuf>,
-    /// The walker's height in metres: sets the pixel-to-metre scale of stride, speed and exports
-    #[arg(long, default_value_t = DEFAULT_HEIGHT_M)]
-    pub height_m: f64,
+    /// The walker's height in metres: sets the pixel-to-metre scale of stride, speed and exports (default:
+    /// `height_m` of the --config file, else 1.75)
+    #[arg(long)]
+    pub height_m: Option<f64>,
     /// Frame rate (default: the video's own, or 25 for a frame folder)
     #[arg(long)]
     pub fps: Option<f64>,
@@ -75,6 +77,51 @@ pub struct Args {
     /// Print no progress (and, for a batch, no summary table; failures are still reported)
     #[arg(long, short)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
+}
+
+/// The pipeline's settings, from a file, shown or applied (shared by the commands that run the pipeline).
+#[derive(Debug, clap::Args)]
+pub struct SettingsArgs {
+    /// Settings of every stage from a TOML file (keys it does not hold keep their defaults; see
+    /// --print-config)
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print the full effective settings as TOML (readable by --config) and exit
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+impl SettingsArgs {
+    /// The effective settings: the --config file's, or the defaults, with the walker's height from
+    /// `height_m` when given; checked.
+    ///
+    /// # Errors
+    /// A settings file that cannot be read, has unknown keys or values out of range.
+    pub fn pipeline(&self, height_m: Option<f64>) -> Result<PipelineConfig> {
+        let mut cfg = match &self.config {
+            Some(path) => config::read(path).lib()?,
+            None => PipelineConfig::default(),
+        };
+        if let Some(h) = height_m {
+            cfg.height_m = h;
+        }
+        cfg.validate().lib()?;
+        Ok(cfg)
+    }
+
+    /// Prints `cfg` as TOML when --print-config is given; returns whether it did.
+    ///
+    /// # Errors
+    /// The TOML encoder's.
+    #[allow(clippy::print_stdout)]
+    pub fn print(&self, cfg: &PipelineConfig) -> Result<bool> {
+        if self.print_config {
+            print!("{}", config::to_toml(cfg)?);
+        }
+        Ok(self.print_config)
+    }
 }
 
 const AFTER_HELP: &str = "\
@@ -112,6 +159,8 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
 /// What every capture of one command shares.
 #[derive(Debug)]
 pub(crate) struct Settings {
+    /// Every stage's settings (the walker's height the default for sequences that give none).
+    pub pipeline: PipelineConfig,
     /// Export formats.
     pub formats: Vec<Format>,
     /// Arm motion in the exports.
@@ -167,7 +216,7 @@ pub(crate) fn capture_one(
     .lib()?;
     let cfg = PipelineConfig {
         height_m: target.height_m,
-        ..PipelineConfig::default()
+        ..settings.pipeline.clone()
     };
     let mut last = Instant::now();
     let mut timings: Vec<(Stage, f64)> = Vec::new();
@@ -220,7 +269,12 @@ pub(crate) fn capture_one(
 /// # Errors
 /// Bad input, no walker found, or an output that cannot be written; for a batch, any sequence failed.
 pub fn run(args: &Args) -> Result<()> {
+    let pipeline = args.settings.pipeline(args.height_m)?;
+    if args.settings.print(&pipeline)? {
+        return Ok(());
+    }
     let settings = Settings {
+        pipeline,
         formats: formats(&args.format)?,
         arms: args.arms,
         overwrite: if args.force {
@@ -247,7 +301,7 @@ pub fn run(args: &Args) -> Result<()> {
         &Target {
             input,
             output,
-            height_m: args.height_m,
+            height_m: settings.pipeline.height_m,
             fps: args.fps,
         },
         &settings,
