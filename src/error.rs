@@ -7,6 +7,7 @@
 use thiserror::Error;
 
 use crate::capture::CaptureFileError;
+#[cfg(feature = "cli")]
 use crate::cli::batch::BatchError;
 use crate::config::ConfigError;
 use crate::exporters::{bvh::BvhError, gltf::GltfError, usd::UsdError};
@@ -15,6 +16,7 @@ use crate::io::IoError;
 use crate::output::export::ExportError;
 use crate::output::OutputError;
 use crate::pipeline::PipelineError;
+#[cfg(feature = "cli")]
 use crate::report::html::ReportError;
 use crate::retarget::{BoneMapError, RetargetError};
 use crate::rig::RigError;
@@ -48,12 +50,14 @@ pub enum Error {
     #[error(transparent)]
     BoneMap(#[from] BoneMapError),
     /// A report that cannot be made.
+    #[cfg(feature = "cli")]
     #[error(transparent)]
     Report(#[from] ReportError),
     /// Results that cannot be written.
     #[error(transparent)]
     Output(#[from] OutputError),
     /// A batch that cannot be planned or summed up.
+    #[cfg(feature = "cli")]
     #[error(transparent)]
     Batch(#[from] BatchError),
     /// A synthetic walker that cannot be made.
@@ -61,7 +65,7 @@ pub enum Error {
     Synth(#[from] SynthError),
 }
 
-/// What kind of failure an [`Error`] is.
+/// What kind of failure an [`Error`](enum@Error) is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorKind {
     /// Input that cannot be read or is not valid: a frame, video, capture, rig or bone map.
@@ -84,14 +88,15 @@ impl Error {
             Error::Pipeline(p) => pipeline_kind(p),
             Error::Export(x) => export_kind(x),
             Error::Retarget(r) => retarget_kind(r),
+            #[cfg(feature = "cli")]
             Error::Report(r) => match r {
                 ReportError::Io(_) | ReportError::SizeMismatch { .. } => ErrorKind::BadInput,
                 ReportError::Output(_) => ErrorKind::Output,
                 ReportError::Draw(_) => ErrorKind::Other,
             },
-            Error::Config(_) | Error::Rig(_) | Error::Batch(_) | Error::Synth(_) => {
-                ErrorKind::Other
-            }
+            #[cfg(feature = "cli")]
+            Error::Batch(_) => ErrorKind::Other,
+            Error::Config(_) | Error::Rig(_) | Error::Synth(_) => ErrorKind::Other,
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The whole extraction, frames to capture: pre-processing, global motion, the gait model, contours (two
 //! passes with the skeletal re-estimation between them) and the capture assembly.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -13,7 +15,7 @@ use crate::contour::reestimate::{combine, refit, FinalLeg};
 use crate::contour::track::{track, TrackConfig, TrackInput};
 use crate::contour::{self, ContourConfig, ContourFrame, ContourInput};
 use crate::global::{self, GlobalConfig, GlobalError, GlobalMotion};
-use crate::io::Sequence;
+use crate::io::{InputConfig, Sequence};
 use crate::model::fit::{Model, RigidFit, RigidFrame};
 use crate::model::normative::NormativeCurves;
 use crate::model::{self, GaitFit, ModelConfig, ModelError};
@@ -163,6 +165,59 @@ pub struct Outputs {
     pub contours: Vec<ContourFrame>,
     /// The capture.
     pub capture: Capture,
+}
+
+/// How to capture a walker from a frame folder or video ([`capture`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CaptureOptions {
+    /// Every stage's settings, the walker's height among them (default 1.75 m).
+    pub settings: PipelineConfig,
+    /// Frame rate; `None` for the video's own, or 25 for a folder of frames.
+    pub fps: Option<f64>,
+}
+
+/// Captures the walker in a frame folder (PNG/JPEG) or video: reads it, runs every stage and assembles the
+/// capture (the contents of `capture.json`, `docs/capture-format.md`).
+///
+/// # Errors
+/// [`Error`](crate::Error): settings out of range, input that cannot be read, no walker found. Its
+/// [`kind`](crate::Error::kind) tells bad input from no walker.
+///
+/// # Example
+/// ```
+/// use gaitcap::{capture, CaptureOptions};
+///
+/// let frames = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain");
+/// let mut options = CaptureOptions::default();
+/// options.settings.height_m = 1.8;
+/// let walk = capture(&frames, &options)?;
+/// let first = &walk.per_frame[0];
+/// println!("frame {}: left knee {:.1} deg", first.index, first.legs.left.knee_deg);
+/// assert!(walk.per_frame.len() > 50);
+/// # Ok::<(), gaitcap::Error>(())
+/// ```
+pub fn capture(input: &Path, options: &CaptureOptions) -> Result<Capture, crate::Error> {
+    Ok(capture_with(input, options, &mut |_| {})?.capture)
+}
+
+/// [`capture`], calling `progress` as each stage starts, and returning every stage's result.
+///
+/// # Errors
+/// As [`capture`].
+pub fn capture_with(
+    input: &Path,
+    options: &CaptureOptions,
+    progress: &mut dyn FnMut(Stage),
+) -> Result<Outputs, crate::Error> {
+    options.settings.validate()?;
+    let seq = crate::io::open(
+        input,
+        &InputConfig {
+            fps: options.fps,
+            keep_colour: false,
+        },
+    )?;
+    Ok(run(&seq, &options.settings, progress)?)
 }
 
 /// Runs the whole extraction on a sequence, calling `progress` as each stage starts.

@@ -21,7 +21,8 @@ use crate::output::{OutputError, Overwrite, StagedFiles};
 use crate::rig::Rig;
 
 /// An export format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Format {
     /// Biovision hierarchy `.bvh`, with `NAME.csv` of per-frame confidence and gait events beside it.
@@ -40,7 +41,8 @@ impl Format {
 }
 
 /// Length unit of BVH files.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Units {
     /// Metres.
     M,

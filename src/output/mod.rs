@@ -1,4 +1,4 @@
-//! Writing results: files and folders written atomically, never overwriting without `--force` ([`atomic`], whose
+//! Writing results: files and folders written atomically, never overwriting without `--force` (`atomic.rs`, whose
 //! items are re-exported here), and the exports of a rigged capture in BVH, glTF, USD and the files beside them
 //! ([`export`]).
 

@@ -1,8 +1,8 @@
 //! The numbers of `report.html`: the reprojection accuracy of the exports, the gait cycles cut at each leg's
 //! heel strikes, the ankle's offset to the normative curve, and the key frames to show.
 //!
-//! **In:** a [`Capture`] and its gait events ([`events::detect`]). **Out:** [`JointError`]s, [`Cycle`]s,
-//! the ankle offset in degrees and the [`Key`] frames.
+//! **In:** a [`Capture`] and its gait events ([`events::detect`]). **Out:** [`JointError`]s, `Cycle`s,
+//! the ankle offset in degrees and the `Key` frames.
 
 use crate::analysis::events::{self, EventKind, Side};
 use crate::body::Leg;

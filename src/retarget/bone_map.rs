@@ -58,7 +58,8 @@ pub const REQUIRED: [&str; 7] = [
 ];
 
 /// A bone-name preset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Preset {
     /// Mixamo (`mixamorig:Hips`, `LeftUpLeg`, `LeftLeg`, `LeftFoot`, `LeftToeBase`).
     Mixamo,

@@ -14,7 +14,8 @@ use crate::exporters::{Joint, Skeleton};
 use crate::output::{Overwrite, StagedFiles};
 
 /// Length unit of a BVH rig (BVH does not declare one).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum RigUnits {
     /// Pick metres, centimetres or CMU units, whichever makes the rig's rest height nearest 1.7 m.
     #[default]
@@ -184,7 +185,7 @@ impl OutputFormat {
 /// per joint) when the rig is a BVH (else centimetres and `Zrotation Xrotation Yrotation`), glTF as the rig's own document with the new animation when the rig is glTF (its mesh,
 /// skin and materials kept) or as our skinned stick figure on the rig's hierarchy otherwise, USD with our
 /// stick figure. BVH needs contiguous frames: frames missing from the motion are interpolated here, so
-/// retarget a [`Motion::to_contiguous`] source for BVH (the command line does) to have the foot pass see
+/// retarget a [`Motion::to_contiguous`](crate::exporters::Motion::to_contiguous) source for BVH (the command line does) to have the foot pass see
 /// them too. Files are staged and moved into place only when complete; existing files are refused
 /// unless `overwrite` is [`Overwrite::Force`]. Returns the files written.
 ///

@@ -27,7 +27,8 @@ use crate::capture::{Capture, FrameRecord, LegRecord};
 use crate::exporters::{Camera, GaitEvent, Joint, Motion, Pose, Projection, Skeleton};
 
 /// What the arms do.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Arms {
     /// Arms hang at rest (they are not measured).
@@ -494,6 +495,8 @@ fn add_frame(f: &mut FrameRecord, d: &FrameRecord, scale: f64) {
     *f = combine(f, d, |x, y| x + scale * y);
 }
 
+#[cfg(any(test, feature = "fixtures"))]
+#[doc(hidden)]
 pub mod fixture;
 #[cfg(test)]
 mod tests;

@@ -16,10 +16,9 @@ use crate::capture::Capture;
 use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::cli::exit::Lib;
 use crate::config;
-use crate::io::{self, InputConfig};
 use crate::output::export::{write_all, ExportConfig, Format};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
-use crate::pipeline::{self, PipelineConfig, Stage};
+use crate::pipeline::{CaptureOptions, PipelineConfig, Stage};
 use crate::rig::{self, Arms, RigConfig};
 
 /// Arguments of `gaitcap capture`.
@@ -206,30 +205,33 @@ pub(crate) fn capture_one(
     // Refuse an existing output before any work is done.
     let staged = StagedDir::new(target.output, settings.overwrite).lib()?;
     progress(format!("reading {}", target.input.display()));
-    let seq = io::open(
-        target.input,
-        &InputConfig {
-            fps: target.fps,
-            keep_colour: false,
+    let options = CaptureOptions {
+        settings: PipelineConfig {
+            height_m: target.height_m,
+            ..settings.pipeline.clone()
         },
-    )
-    .lib()?;
-    let cfg = PipelineConfig {
-        height_m: target.height_m,
-        ..settings.pipeline.clone()
+        fps: target.fps,
     };
     let mut last = Instant::now();
     let mut timings: Vec<(Stage, f64)> = Vec::new();
     let mut current: Option<Stage> = None;
-    let out = pipeline::run(&seq, &cfg, &mut |stage| {
+    let out = crate::capture_with(target.input, &options, &mut |stage| {
         if let Some(s) = current.replace(stage) {
             timings.push((s, last.elapsed().as_secs_f64()));
         }
         last = Instant::now();
-        progress(format!("{} ({} frames)", stage.label(), seq.info.frames));
+        progress(stage.label().to_string());
     })
-    .lib()
-    .with_context(|| format!("cannot capture {}", target.input.display()))?;
+    .map_err(|e| {
+        // The stages' failures say which input they are about; reading one names it already.
+        let about_input = matches!(e, crate::Error::Pipeline(_) | crate::Error::Config(_));
+        let e = anyhow::Error::new(e);
+        if about_input {
+            e.context(format!("cannot capture {}", target.input.display()))
+        } else {
+            e
+        }
+    })?;
     if let Some(s) = current {
         timings.push((s, last.elapsed().as_secs_f64()));
     }
