@@ -459,9 +459,8 @@ fn measure_leg(
     let knee_deg = wrap_deg(hip_deg - shank_deg);
     // The foot: its image orientation is the one the tracker found on the sole's edges over the whole
     // sequence (`track`: dynamic programming, smooth between frames), kept as the contour turns the shank.
-    // A per-frame search about it on the same edges (no temporal term) measured the ankle worse than the
-    // tracker it started from (5.9 against 3.9 deg RMS over the 20 synthetic scenes), and moved the final
-    // ankle from 3.7 to 4.7 deg.
+    // A per-frame search about it on the same edges has no temporal term and measures the ankle worse than
+    // the tracker it would start from (docs/method.md 0.1).
     let ankle_deg = ankle_keeping_foot(model, shank_deg);
     let visibility = if far {
         (0..n)

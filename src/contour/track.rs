@@ -46,9 +46,8 @@ pub struct TrackConfig {
     pub prior: f64,
     /// Pull of the thigh towards the model, per squared degree of offset: the rigid model's thigh angle is
     /// good to 2.6 deg RMS on the synthetic walker (issue 4), and a thigh free to follow the edges of each
-    /// frame was drawn to clutter (tracked hip 3.0 deg RMS, worse than the model it started from). At 16
-    /// times [`Self::prior`] a 5 deg offset must gain 0.04 of mean edge evidence: the final hip went from
-    /// 2.69 to 2.56 deg RMS over the 20 synthetic scenes and the knee from 3.10 to 3.02 (ankle 4.63 to 4.74).
+    /// frame was drawn to clutter, worse than the model it started from. At 16 times [`Self::prior`] a 5 deg
+    /// offset must gain 0.04 of mean edge evidence (docs/method.md 0.1).
     #[serde(default = "default_hip_prior")]
     pub hip_prior: f64,
     /// Outline points per side.

@@ -70,8 +70,7 @@ pub struct LegRegion {
     /// Top of the region above the floor (default 0.09 H: the feet and ankles, Winter's ankle height
     /// 0.039 H plus the shoe). The feet spread most between steps, and they lie on the walker's own ground
     /// line, which other people further from the camera do not reach (their ground line is higher in the
-    /// image). Measured on 32 synthetic seeds: with the region up to knee height (0.285 H) a second walker
-    /// behind at a similar speed pulled the period by up to 2.9 frames; at 0.09 H the worst error is 0.43.
+    /// image), so a second walker behind at a similar speed does not pull the period (docs/method.md 0.1).
     pub top: f64,
     /// Inner half-width about the body axis (default 0.08 H, a little more than the shank depth 0.068 H).
     pub inner: f64,

@@ -225,16 +225,15 @@ pub struct FitConfig {
     pub offset_bound_deg: f64,
     /// Whether the knee curve's timing ([`JointAdjust::shift`]) is fitted besides its offset and scale: people
     /// differ in when they flex the knee for swing (toe-off at 59 % in the Schwartz children's mean, about
-    /// 60 % for Winter's adult, 65 % in Vicon's normal file, docs/method.md 3.2). On the synthetic walker it took
-    /// the rigid knee's mean RMS from 6.74 to 6.50 deg and its worst scene from 10.8 to 9.9 deg.
+    /// 60 % for Winter's adult, 65 % in Vicon's normal file, docs/method.md 3.2; its measured effect is in
+    /// docs/method.md 0.1).
     pub knee_timing: bool,
     /// Bound on the knee's timing shift, fraction of the cycle: a few times the 2 % between the swing peaks
     /// of the Schwartz (72 %) and Winter (70 %) curves, and the toe-off range above.
     pub knee_shift_bound: f64,
     /// Whether the knee's swing hump is scaled apart from the rest of its curve ([`JointAdjust::swing_scale`]).
-    /// The synthetic walker's swing knee flexes up to 20 deg past what one scale gives (a larger swing
-    /// for toe clearance on the same stance flexion); with it the rigid knee's mean RMS over 23 synthetic
-    /// scenes went from 6.50 to 5.13 deg and its worst scene from 9.9 to 8.6.
+    /// Peak knee flexion in swing and in stance vary apart (a larger swing for toe clearance on the same
+    /// stance flexion), so one scale cannot fit both (docs/method.md 0.1).
     pub knee_swing: bool,
     /// Bounds on [`JointAdjust::swing_scale`]: a stiff-knee gait flexes about 0.6 of the normal 60 deg in
     /// swing; 1.5 reaches 85 deg, beyond normal walking's fastest.

@@ -52,9 +52,8 @@ pub struct PreprocessConfig {
     /// operator, not of the walker's size, so it is in pixels.
     pub dilate_px: usize,
     /// The median takes every `background_sample`-th frame of its window (default 1: every frame). 2 halves
-    /// the histogram work (at 25 fps a ±1 s window still holds 26 frames); measured on the 20 synthetic
-    /// seeds the final capture stays within 0.05 deg, but the rigid model's knee on the cluttered seed with a
-    /// second walker worsens from 10.8 to 13.7 deg RMS, so the default keeps every frame.
+    /// the histogram work (at 25 fps a ±1 s window still holds 26 frames) but costs the rigid model accuracy
+    /// in clutter (docs/method.md 0.1), so the default keeps every frame.
     pub background_sample: usize,
 }
 
