@@ -384,7 +384,12 @@ mod tests {
             Err(std::io::Error::other("simulated disk full"))
         })
         .unwrap_err();
-        assert!(e.to_string().contains("simulated disk full"));
+        // The cause is the error's source, printed once after it.
+        let cause = std::error::Error::source(&e).map(ToString::to_string);
+        assert!(
+            cause.unwrap_or_default().contains("simulated disk full"),
+            "{e}"
+        );
         assert_eq!(std::fs::read(&p).unwrap(), b"old");
         assert_eq!(
             std::fs::read_dir(dir.path()).unwrap().count(),

@@ -547,7 +547,14 @@ Frame Time: 0.04
             ("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nEnd Site\n{\nOFFSET 1 1 1\n}\nEnd Site\n{\nOFFSET 1 1 1\n}\n}", "second End Site"),
         ];
         for (text, needle) in cases {
-            let err = read(text.as_bytes()).unwrap_err().to_string();
+            // The message with its causes, as the command line prints them.
+            let e = read(text.as_bytes()).unwrap_err();
+            let mut err = e.to_string();
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                err.push_str(&format!(": {c}"));
+                cause = c.source();
+            }
             assert!(err.contains(needle), "{text:?}: {err}");
         }
     }

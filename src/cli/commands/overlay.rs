@@ -65,9 +65,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     if let Some(v) = &args.video {
         if v.exists() && overwrite == Overwrite::Refuse {
-            return Err(OutputError::Exists {
+            return Err(crate::Error::from(OutputError::Exists {
                 path: v.display().to_string(),
-            }
+            })
             .into());
         }
     }

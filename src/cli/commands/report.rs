@@ -33,9 +33,9 @@ pub struct Args {
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
     if args.output.exists() && !args.force {
-        return Err(OutputError::Exists {
+        return Err(crate::Error::from(OutputError::Exists {
             path: args.output.display().to_string(),
-        }
+        })
         .into());
     }
     let capture = Capture::read(&args.capture).lib()?;

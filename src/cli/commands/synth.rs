@@ -143,9 +143,9 @@ pub fn run(args: &Args) -> Result<()> {
             .map(|mut d| d.next().is_some())
             .unwrap_or(true)
     {
-        return Err(crate::output::OutputError::Exists {
+        return Err(crate::Error::from(crate::output::OutputError::Exists {
             path: args.output.display().to_string(),
-        }
+        })
         .into());
     }
     let out = synth::render(&config).lib()?;
