@@ -752,9 +752,8 @@ fn ctrl_c_keeps_the_previous_results_and_the_next_run_cleans_up() {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-    // Part-way: the staging folder exists, the extraction is running (the whole capture takes a few hundred
-    // milliseconds here, so the signal comes soon after, or a loaded machine may let it finish first).
-    std::thread::sleep(Duration::from_millis(20));
+    // Part-way: the staging folder exists, the extraction is running.
+    std::thread::sleep(Duration::from_millis(200));
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
