@@ -4,17 +4,21 @@
 //!
 //! Sequences are small synthetic walkers (320x256, 40 frames) so each capture takes about a second.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
+use common::gaitcap;
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
 
 /// Frames of each synthetic sequence: about 1.3 gait cycles, enough for the period search.
 const FRAMES: &str = "40";
 
-fn gaitcap(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    gaitcap()
         .current_dir(cwd)
         .args(args)
         .output()
@@ -44,7 +48,7 @@ fn synth(cwd: &Path, dir: &str, seed: u64, rtl: bool) {
     if rtl {
         args.extend(["--direction", "rtl"]);
     }
-    assert_code(&gaitcap(cwd, &args), 0);
+    assert_code(&run_in(cwd, &args), 0);
 }
 
 /// A frame folder whose first frame is not a PNG at all: fails at once with a decode error.
@@ -129,7 +133,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
             summary,
         ];
         args.extend(extra);
-        gaitcap(cwd, &args)
+        run_in(cwd, &args)
     };
 
     let first = batch("out/run1.csv", &[]);
@@ -168,7 +172,10 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     );
     let a = read_capture(&cwd.join("out/a"));
     let b = read_capture(&cwd.join("out/b"));
-    assert_eq!((a.subject.direction, b.subject.direction), (1, -1));
+    assert_eq!(
+        (a.subject.direction, b.subject.direction),
+        (Direction::LeftToRight, Direction::RightToLeft)
+    );
     // Nothing of the failed sequence, no staging folder left behind.
     assert_eq!(
         entries(&cwd.join("out")),
@@ -179,7 +186,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     assert_eq!(run1["a"]["frames"], FRAMES);
     assert_eq!(run1["a"]["captured"], a.per_frame.len().to_string());
     let period: f64 = run1["b"]["period_s"].parse().unwrap();
-    assert!((period - b.extras["gait"]["period_s"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((period - b.extras.gait.unwrap().period_s).abs() < 1e-9);
     assert_eq!(run1["bad"]["status"], "failed");
     assert!(
         run1["bad"]["error"].contains("0000.png"),
@@ -233,7 +240,7 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     );
 
     // --force redoes a finished sequence (here one input made a batch of one with --batch: out/a again).
-    let forced = gaitcap(
+    let forced = run_in(
         cwd,
         &[
             "capture",
@@ -266,7 +273,7 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
     let cwd = tmp.path();
     synth(cwd, "x/walk", 3, false);
     synth(cwd, "y/walk", 4, true);
-    let out = gaitcap(
+    let out = run_in(
         cwd,
         &[
             "capture", "x/walk", "y/walk", "-o", "out", "--format", "none", "-q", "-j", "1",
@@ -280,17 +287,17 @@ fn several_inputs_get_one_folder_each_and_one_input_keeps_its_meaning() {
     );
     let first = read_capture(&cwd.join("out/walk"));
     let second = read_capture(&cwd.join("out/walk-2"));
-    assert_eq!(first.extras["input"], "x/walk/frames");
-    assert_eq!(second.extras["input"], "y/walk/frames");
+    assert_eq!(first.extras.input.as_deref(), Some("x/walk/frames"));
+    assert_eq!(second.extras.input.as_deref(), Some("y/walk/frames"));
 
     // One input: the output folder is the capture itself, and it is refused the second time.
-    let one = gaitcap(
+    let one = run_in(
         cwd,
         &["capture", "x/walk", "-o", "one", "--format", "none", "-q"],
     );
     assert_code(&one, 0);
     assert_eq!(read_capture(&cwd.join("one")).per_frame, first.per_frame);
-    let again = gaitcap(
+    let again = run_in(
         cwd,
         &["capture", "x/walk", "-o", "one", "--format", "none", "-q"],
     );
@@ -324,7 +331,7 @@ fn manifest_shards_take_every_row_exactly_once() {
     let mut seen = Vec::new();
     for shard in ["1/2", "2/2"] {
         let summary = format!("m/shard{}.csv", &shard[..1]);
-        let out = gaitcap(
+        let out = run_in(
             cwd,
             &[
                 "capture",
@@ -391,7 +398,7 @@ fn manifest_shards_take_every_row_exactly_once() {
     let mut status = BTreeMap::new();
     for shard in ["1/3", "2/3", "3/3"] {
         let summary = format!("shard{}.jsonl", &shard[..1]);
-        let out = gaitcap(
+        let out = run_in(
             cwd,
             &[
                 "capture",
@@ -423,7 +430,7 @@ fn bad_manifests_and_flags_are_refused_before_any_work() {
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path();
     let fails = |args: &[&str], code: i32, needles: &[&str]| {
-        let out = gaitcap(cwd, args);
+        let out = run_in(cwd, args);
         assert_code(&out, code);
         let err = text(&out.stderr);
         for n in needles {

@@ -7,12 +7,12 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::files;
+use common::{files, gaitcap};
+use gaitcap::body::Direction;
 use gaitcap::capture::Capture;
-use gaitcap::export::{write_all, ExportConfig};
 use gaitcap::exporters::{bvh, gltf};
+use gaitcap::output::export::{write_all, ExportConfig};
 use gaitcap::output::Overwrite;
 use gaitcap::rig::{self, fixture::normative_capture, RigConfig};
 
@@ -21,7 +21,7 @@ fn golden_dir() -> PathBuf {
 }
 
 fn fixture() -> Capture {
-    normative_capture(1, 60, &[20])
+    normative_capture(Direction::LeftToRight, 60, &[20])
 }
 
 #[test]
@@ -142,7 +142,7 @@ fn export_command_refuses_to_overwrite_without_force() {
     std::fs::write(&cap, serde_json::to_string(&fixture()).unwrap()).unwrap();
     let out = tmp.path().join("out dir");
     let run = |extra: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+        gaitcap()
             .arg("export")
             .arg(&cap)
             .arg("-o")

@@ -5,8 +5,8 @@
 //! Only the stages up to the model run here (moving edges, global motion, gait model); the final capture is
 //! scored by `pipeline_synth`.
 
+use gaitcap::analysis::eval::{evaluate, Evaluation};
 use gaitcap::capture::Capture;
-use gaitcap::eval::{evaluate, Evaluation};
 use gaitcap::global::{self, GlobalConfig};
 use gaitcap::model::{self, GaitFit, ModelConfig};
 use gaitcap::preprocess::{self, PreprocessConfig};
@@ -42,7 +42,10 @@ fn rigid_capture(gait: &GaitFit, truth: &Capture) -> Capture {
         .retain(|f| gait.frames.iter().any(|g| g.index == f.index));
     for f in &mut c.per_frame {
         let g = gait.frames.iter().find(|g| g.index == f.index).unwrap();
-        for (leg, pose) in [(&mut f.legs.left, &g.left), (&mut f.legs.right, &g.right)] {
+        for (leg, pose) in [
+            (&mut f.legs.left, &g.legs.left),
+            (&mut f.legs.right, &g.legs.right),
+        ] {
             leg.hip_deg = pose.hip_deg;
             leg.knee_deg = pose.knee_deg;
             leg.ankle_deg = pose.ankle_deg;
@@ -58,7 +61,7 @@ fn run(cfg: &SynthConfig) -> Row {
     let global = global::estimate(&edges, &GlobalConfig::default()).unwrap();
     let gait = model::estimate(&edges, &global, &ModelConfig::default()).unwrap();
     let truth = &out.truth;
-    let drawn = &truth.extras["person"]["leg_widths_px"];
+    let drawn = &truth.extras.other["person"]["leg_widths_px"];
     let d = |k: &str| drawn[k].as_f64().unwrap();
     let w = gait.leg_widths_px;
     let p = gait.rigid.params;

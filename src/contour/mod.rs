@@ -18,6 +18,7 @@
 //! against the measured shank.
 
 pub mod greedy;
+pub mod labelling;
 pub mod reestimate;
 pub mod track;
 
@@ -26,29 +27,34 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
-use crate::angles::{segment_angle_deg, wrap_deg};
+use self::reestimate::RefitConfig;
+use crate::body::angles::{segment_angle_deg, wrap_deg};
+use crate::body::body2d::{leg_outline, LegWidths};
+use crate::body::Direction;
 use crate::body::Proportions;
-use crate::model::body2d::{leg_outline, LegWidths};
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
 use crate::model::occlusion::Occlusion;
 
 /// Settings of the contour stage.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ContourConfig {
     /// Snake weights for the legs (Eqs. 6, 8).
     pub leg_weights: SnakeWeights,
     /// Snake weights for the upper body (Eqs. 6, 7; no leg-width term).
     pub body_weights: SnakeWeights,
-    /// Contour points per leg side, hip to ankle (METHOD.md 1.6 proposes 10-15 per segment side; 16 spans
+    /// Contour points per leg side, hip to ankle (docs/method.md 1.6 proposes 10-15 per segment side; 16 spans
     /// both segments at about 10 px spacing for a 300 px walker).
     pub points_per_side: usize,
     /// Points on the upper-body outline.
     pub body_points: usize,
     /// Iteration cap.
     pub max_iterations: usize,
-    /// Stop when fewer than this fraction of all points moved in an iteration (METHOD.md 4: about 2 %).
+    /// Stop when fewer than this fraction of all points moved in an iteration (docs/method.md 4: about 2 %).
     pub converged_fraction: f64,
+    /// The re-estimation of the model from the first pass's contours.
+    pub refit: RefitConfig,
 }
 
 impl Default for ContourConfig {
@@ -63,6 +69,7 @@ impl Default for ContourConfig {
             body_points: 24,
             max_iterations: 40,
             converged_fraction: 0.02,
+            refit: RefitConfig::default(),
         }
     }
 }
@@ -124,7 +131,7 @@ pub struct ContourInput<'a> {
     /// The near leg.
     pub near: Leg,
     /// Walking direction.
-    pub direction: i8,
+    pub direction: Direction,
     /// Height in pixels.
     pub height_px: f64,
     /// Body proportions.
@@ -157,13 +164,6 @@ fn body_outline(pelvis: DVec2, h: f64, p: &Proportions, n: usize) -> Vec<DVec2> 
         .collect()
 }
 
-fn leg_of(f: &RigidFrame, leg: Leg) -> &LegPose {
-    match leg {
-        Leg::Left => &f.left,
-        Leg::Right => &f.right,
-    }
-}
-
 /// Direction of the line best fitting `pts` (principal axis), oriented downwards in the image.
 fn principal_direction(pts: &[DVec2]) -> Option<DVec2> {
     if pts.len() < 2 {
@@ -194,8 +194,8 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
         .frames
         .iter()
         .map(|f| {
-            let (lf, lb) = leg_outline(&f.left.joints, &input.widths, n, dir);
-            let (rf, rb) = leg_outline(&f.right.joints, &input.widths, n, dir);
+            let (lf, lb) = leg_outline(&f.legs.left.joints, &input.widths, n, dir);
+            let (rf, rb) = leg_outline(&f.legs.right.joints, &input.widths, n, dir);
             [lf, lb, rf, rb]
         })
         .collect();
@@ -252,7 +252,7 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             let f = &input.frames[k];
             let ev = &input.evidence[k];
             let measure = |leg: Leg, front: &[DVec2], back: &[DVec2]| {
-                measure_leg(input, ev, leg_of(f, leg), leg != input.near, front, back)
+                measure_leg(input, ev, &f.legs[leg], leg != input.near, front, back)
             };
             let c = &contours[k];
             ContourFrame {
@@ -359,7 +359,7 @@ fn adapt_frame(
     let mut legs: [Option<Vec<DVec2>>; 4] = Default::default();
     for (li, leg) in [Leg::Left, Leg::Right].iter().enumerate() {
         let far = *leg != input.near;
-        let phase = leg_of(f, *leg).phase;
+        let phase = f.legs[*leg].phase;
         for side in 0..2 {
             let ci = 2 * li + side;
             let pi = 2 * li + (1 - side);
@@ -459,9 +459,8 @@ fn measure_leg(
     let knee_deg = wrap_deg(hip_deg - shank_deg);
     // The foot: its image orientation is the one the tracker found on the sole's edges over the whole
     // sequence (`track`: dynamic programming, smooth between frames), kept as the contour turns the shank.
-    // A per-frame search about it on the same edges (no temporal term) measured the ankle worse than the
-    // tracker it started from (5.9 against 3.9 deg RMS over the 20 synthetic scenes), and moved the final
-    // ankle from 3.7 to 4.7 deg.
+    // A per-frame search about it on the same edges has no temporal term and measures the ankle worse than
+    // the tracker it would start from (docs/method.md 0.1).
     let ankle_deg = ankle_keeping_foot(model, shank_deg);
     let visibility = if far {
         (0..n)
@@ -494,7 +493,7 @@ fn measure_leg(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::angles::foot_direction;
+    use crate::body::angles::foot_direction;
     use crate::capture::LegJoints;
 
     /// The measured foot keeps the tracked foot's image direction whichever way the contour turns the shank.
@@ -507,7 +506,7 @@ mod tests {
             phase: 0.7,
             joints: LegJoints::default(),
         };
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             let tracked = foot_direction(pose.hip_deg - pose.knee_deg, pose.ankle_deg, dir);
             for shank in [-40.0, -25.0, -10.0, 0.0, 15.0, 170.0] {
                 let ankle = ankle_keeping_foot(&pose, shank);

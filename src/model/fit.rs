@@ -20,35 +20,29 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::body2d::{
-    hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
-    SegmentOutline,
-};
 use super::evidence::FrameEvidence;
 use super::normative::NormativeCurves;
 use super::occlusion::Occlusion;
+use crate::body::body2d::{
+    hip_positions, inner_knee_cut, leg_joints, leg_outline, outline_level, LegGeometry, LegWidths,
+    SegmentOutline,
+};
+use crate::body::Direction;
+use crate::body::PerLeg;
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
 /// Amplitude of pelvic axial rotation, degrees (Eq. 2: "approximately 5 deg for normal gait").
 pub const PELVIS_AMPLITUDE_DEG: f64 = 5.0;
 /// Phase of the pelvic rotation peak (right hip most forward) after right heel strike, fraction of the
-/// cycle (first harmonic of the Schwartz 2008 mean curve, METHOD.md 1.4).
+/// cycle (first harmonic of the Schwartz 2008 mean curve, docs/method.md 1.4).
 pub const PELVIS_PEAK_PHASE: f64 = 0.08;
-/// Amplitude of the vertical oscillation, fraction of height (METHOD.md 1.4: 2.2 cm at 1.7 m).
+/// Amplitude of the vertical oscillation, fraction of height (docs/method.md 1.4: 2.2 cm at 1.7 m).
 pub const VERTICAL_AMPLITUDE: f64 = 0.013;
-/// Phase of the body's lowest point after each heel strike, fraction of the cycle (METHOD.md 1.4: 2-5 %).
+/// Phase of the body's lowest point after each heel strike, fraction of the cycle (docs/method.md 1.4: 2-5 %).
 pub const VERTICAL_LOW_PHASE: f64 = 0.04;
 
-/// Which leg is nearer the camera.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Leg {
-    /// The walker's left leg.
-    Left,
-    /// The walker's right leg.
-    Right,
-}
+pub use crate::body::Leg;
 
 /// Offset, amplitude scale and timing of one joint's curve: with `c(q)` the curve at `q = phase - shift`,
 /// `angle = mean + offset + scale (c(q) - mean) + scale (swing_scale - 1) w(q) (c(q) - min)`, where `w` is
@@ -171,7 +165,7 @@ impl GaitParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     /// +1 walking towards +x, -1 otherwise.
-    pub direction: i8,
+    pub direction: Direction,
     /// Standing height, pixels.
     pub height_px: f64,
     /// Frames where the walker is fully in view, ascending.
@@ -208,14 +202,14 @@ pub struct RigidFrame {
     pub pelvis_px: [f64; 2],
     /// Pelvic axial rotation (Eq. 2), degrees, right hip forward positive.
     pub pelvis_rotation_deg: f64,
-    /// Left leg.
-    pub left: LegPose,
-    /// Right leg.
-    pub right: LegPose,
+    /// Both legs (written as `left` and `right` beside the other fields).
+    #[serde(flatten)]
+    pub legs: PerLeg<LegPose>,
 }
 
 /// Settings of the fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FitConfig {
     /// Points per outline side used in the score.
     pub outline_points: usize,
@@ -231,20 +225,60 @@ pub struct FitConfig {
     pub offset_bound_deg: f64,
     /// Whether the knee curve's timing ([`JointAdjust::shift`]) is fitted besides its offset and scale: people
     /// differ in when they flex the knee for swing (toe-off at 59 % in the Schwartz children's mean, about
-    /// 60 % for Winter's adult, 65 % in Vicon's normal file, METHOD.md 3.2). On the synthetic walker it took
-    /// the rigid knee's mean RMS from 6.74 to 6.50 deg and its worst scene from 10.8 to 9.9 deg.
+    /// 60 % for Winter's adult, 65 % in Vicon's normal file, docs/method.md 3.2; its measured effect is in
+    /// docs/method.md 0.1).
     pub knee_timing: bool,
     /// Bound on the knee's timing shift, fraction of the cycle: a few times the 2 % between the swing peaks
     /// of the Schwartz (72 %) and Winter (70 %) curves, and the toe-off range above.
     pub knee_shift_bound: f64,
     /// Whether the knee's swing hump is scaled apart from the rest of its curve ([`JointAdjust::swing_scale`]).
-    /// The synthetic walker's swing knee flexes up to 20 deg past what one scale gives (a larger swing
-    /// for toe clearance on the same stance flexion); with it the rigid knee's mean RMS over 23 synthetic
-    /// scenes went from 6.50 to 5.13 deg and its worst scene from 9.9 to 8.6.
+    /// Peak knee flexion in swing and in stance vary apart (a larger swing for toe clearance on the same
+    /// stance flexion), so one scale cannot fit both (docs/method.md 0.1).
     pub knee_swing: bool,
     /// Bounds on [`JointAdjust::swing_scale`]: a stiff-knee gait flexes about 0.6 of the normal 60 deg in
     /// swing; 1.5 reaches 85 deg, beyond normal walking's fastest.
     pub knee_swing_bounds: [f64; 2],
+    /// Bounds on the fitted gait period, fractions of the period global motion found (default 0.85-1.15;
+    /// the re-estimation from the contours keeps to the same bounds).
+    pub period_bounds: [f64; 2],
+    /// Bound on the pelvis offset from the global track, fraction of the walker's height (default 0.1).
+    pub pelvis_offset_bound: f64,
+    /// First step sizes of the coordinate descent (each step shrinks as the descent converges).
+    pub steps: FitSteps,
+}
+
+/// First step sizes of the rigid fit's coordinate descent over [`GaitParams`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FitSteps {
+    /// Heel-strike time, fraction of the gait period (default 0.04).
+    pub heel_strike: f64,
+    /// Gait period, fraction of itself (default 0.01).
+    pub period: f64,
+    /// Pelvis offset (x and y), fraction of the walker's height (default 0.01).
+    pub pelvis: f64,
+    /// Joint offsets, degrees (default 3).
+    pub offset_deg: f64,
+    /// Joint amplitude scales (default 0.1).
+    pub scale: f64,
+    /// The knee's timing shift, fraction of the cycle (default 0.01).
+    pub knee_shift: f64,
+    /// The knee's swing scale (default 0.1).
+    pub knee_swing: f64,
+}
+
+impl Default for FitSteps {
+    fn default() -> Self {
+        Self {
+            heel_strike: 0.04,
+            period: 0.01,
+            pelvis: 0.01,
+            offset_deg: 3.0,
+            scale: 0.1,
+            knee_shift: 0.01,
+            knee_swing: 0.1,
+        }
+    }
 }
 
 impl Default for FitConfig {
@@ -260,6 +294,9 @@ impl Default for FitConfig {
             knee_shift_bound: 0.06,
             knee_swing: true,
             knee_swing_bounds: [0.6, 1.5],
+            period_bounds: [0.85, 1.15],
+            pelvis_offset_bound: 0.1,
+            steps: FitSteps::default(),
         }
     }
 }
@@ -298,13 +335,9 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// The near leg (`CONVENTIONS.md`: the right leg for a left-to-right walker).
+    /// The near leg (`docs/conventions.md`: the right leg for a left-to-right walker).
     pub fn near_leg(&self) -> Leg {
-        if self.track.direction >= 0 {
-            Leg::Right
-        } else {
-            Leg::Left
-        }
+        self.track.direction.near_leg()
     }
 
     fn angle(&self, adj: &JointAdjust, curve: &super::hermite::PeriodicSpline, phase: f64) -> f64 {
@@ -353,8 +386,10 @@ impl<'a> Model<'a> {
             index: self.track.frames[k],
             pelvis_px: [pelvis.x, pelvis.y],
             pelvis_rotation_deg: rotation,
-            right: leg(hip_r, phase_r),
-            left: leg(hip_l, (phase_r + 0.5).rem_euclid(1.0)),
+            legs: PerLeg {
+                right: leg(hip_r, phase_r),
+                left: leg(hip_l, (phase_r + 0.5).rem_euclid(1.0)),
+            },
         }
     }
 
@@ -412,7 +447,7 @@ impl<'a> Model<'a> {
         let f = self.pose(params, k);
         let mut s = 0.0;
         let mut w = 0.0;
-        for (leg, pose) in [(Leg::Left, &f.left), (Leg::Right, &f.right)] {
+        for (leg, pose) in [(Leg::Left, &f.legs.left), (Leg::Right, &f.legs.right)] {
             let far = leg != near;
             // The outline of `leg_outline`, point by point (no allocation per pose scored).
             let j = &pose.joints;
@@ -471,9 +506,9 @@ impl Model<'_> {
         for (k, ev) in evidence.iter().enumerate().take(self.track.frames.len()) {
             let f = self.pose(params, k);
             let pose = if near == Leg::Right {
-                &f.left
+                &f.legs.left
             } else {
-                &f.right
+                &f.legs.right
             };
             let (front, back) = leg_outline(&pose.joints, &self.widths, n, self.track.direction);
             for (side, pts) in [(true, &front), (false, &back)] {
@@ -529,8 +564,9 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
     let [lo, hi] = cfg.knee_swing_bounds;
     p.knee.swing_scale = p.knee.swing_scale.clamp(lo, hi);
     let t = track.period_frames;
-    p.period_frames = p.period_frames.clamp(0.85 * t, 1.15 * t);
-    let bound = 0.1 * track.height_px;
+    let [lo, hi] = cfg.period_bounds;
+    p.period_frames = p.period_frames.clamp(lo * t, hi * t);
+    let bound = cfg.pelvis_offset_bound * track.height_px;
     for o in &mut p.pelvis_offset_px {
         *o = o.clamp(-bound, bound);
     }
@@ -656,24 +692,25 @@ pub fn refine(
     let track = model.track;
     let period = track.period_frames;
     let h = track.height_px;
+    let st = &cfg.steps;
     let mut steps = vec![
-        (Param::HeelStrike, 0.04 * period),
-        (Param::Period, 0.01 * period),
-        (Param::PelvisX, 0.01 * h),
-        (Param::PelvisY, 0.01 * h),
-        (Param::HipOffset, 3.0),
-        (Param::HipScale, 0.1),
-        (Param::KneeOffset, 3.0),
-        (Param::KneeScale, 0.1),
-        (Param::AnkleOffset, 3.0),
-        (Param::AnkleScale, 0.1),
+        (Param::HeelStrike, st.heel_strike * period),
+        (Param::Period, st.period * period),
+        (Param::PelvisX, st.pelvis * h),
+        (Param::PelvisY, st.pelvis * h),
+        (Param::HipOffset, st.offset_deg),
+        (Param::HipScale, st.scale),
+        (Param::KneeOffset, st.offset_deg),
+        (Param::KneeScale, st.scale),
+        (Param::AnkleOffset, st.offset_deg),
+        (Param::AnkleScale, st.scale),
     ];
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
-        steps.push((Param::KneeShift, 0.01));
+        steps.push((Param::KneeShift, st.knee_shift));
     }
     if cfg.knee_swing {
-        steps.push((Param::KneeSwing, 0.1));
+        steps.push((Param::KneeSwing, st.knee_swing));
     }
     coordinate_descent(
         start,
@@ -685,213 +722,5 @@ pub fn refine(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::body::WINTER;
-    use crate::model::evidence::{box_blur, Rect};
-    use crate::model::occlusion::OcclusionConfig;
-    use crate::plane::Plane;
-
-    /// A walker 200 px tall crossing a 420 x 300 image left to right over 30 frames, period 25 frames.
-    fn track() -> Track {
-        let frames: Vec<usize> = (0..30).collect();
-        Track {
-            direction: 1,
-            height_px: 200.0,
-            pelvis_px: frames
-                .iter()
-                .map(|&k| [120.0 + 4.0 * k as f64, 120.0])
-                .collect(),
-            frames,
-            period_frames: 25.0,
-            heel_strike_frame: 3.0,
-        }
-    }
-
-    /// Edge evidence drawn from the model itself posed with `params`: both legs' outlines and soles, blurred
-    /// as the fit's evidence is.
-    fn evidence(model: &Model<'_>, params: &GaitParams) -> Vec<FrameEvidence> {
-        let (w, h) = (420, 300);
-        (0..model.track.frames.len())
-            .map(|k| {
-                let f = model.pose(params, k);
-                let mut plane = Plane::new(w, h);
-                for pose in [&f.left, &f.right] {
-                    let (front, back) = leg_outline(&pose.joints, &model.widths, 60, 1);
-                    let (heel, toe) = (
-                        DVec2::from_array(pose.joints.heel),
-                        DVec2::from_array(pose.joints.toe),
-                    );
-                    let sole = (0..20).map(|i| heel + (toe - heel) * (f64::from(i) / 19.0));
-                    for p in front.into_iter().chain(back).chain(sole) {
-                        let (x, y) = (p.x.round() as usize, p.y.round() as usize);
-                        if x < w && y < h {
-                            plane.row_mut(y)[x] = 1.0;
-                        }
-                    }
-                }
-                let plane = box_blur(&plane, 2);
-                let max = plane.as_slice().iter().copied().fold(0.0, f32::max);
-                FrameEvidence {
-                    rect: Rect {
-                        x0: 0,
-                        y0: 0,
-                        x1: w,
-                        y1: h,
-                    },
-                    plane,
-                    max,
-                }
-            })
-            .collect()
-    }
-
-    fn params(knee_shift: f64) -> GaitParams {
-        GaitParams {
-            right_heel_strike: 3.0,
-            period_frames: 25.0,
-            pelvis_offset_px: [0.0, 0.0],
-            hip: JointAdjust::default(),
-            knee: JointAdjust {
-                shift: knee_shift,
-                ..JointAdjust::default()
-            },
-            ankle: JointAdjust::default(),
-        }
-    }
-
-    /// Runs `test` on the model of [`track`] with Winter's proportions and the prior widths.
-    fn with_model(test: impl FnOnce(&Model<'_>)) {
-        let curves = NormativeCurves::embedded();
-        let occlusion = Occlusion::build(&curves, &WINTER, &OcclusionConfig::default());
-        let track = track();
-        test(&Model::new(&curves, &WINTER, &occlusion, &track));
-    }
-
-    #[test]
-    fn knee_shift_delays_the_knee_curve_only() {
-        with_model(|model| {
-            // 0.08 cycles = 2 frames of the 25-frame period: the shifted knee at frame k is the plain one at k - 2.
-            let (plain, late) = (params(0.0), params(0.08));
-            for k in 2..model.track.frames.len() {
-                let (a, b) = (model.pose(&late, k), model.pose(&plain, k - 2));
-                assert!(
-                    (a.right.knee_deg - b.right.knee_deg).abs() < 1e-9,
-                    "frame {k}"
-                );
-                assert!(
-                    (a.left.knee_deg - b.left.knee_deg).abs() < 1e-9,
-                    "frame {k}"
-                );
-                let same = model.pose(&plain, k);
-                assert!((a.right.hip_deg - same.right.hip_deg).abs() < 1e-12);
-                assert!((a.right.ankle_deg - same.right.ankle_deg).abs() < 1e-12);
-            }
-        });
-    }
-
-    #[test]
-    fn refine_recovers_a_knee_timing_shift_only_when_asked() {
-        with_model(|model| {
-            let truth = params(0.03);
-            let ev = evidence(model, &truth);
-            let cfg = FitConfig::default();
-            let (s, p) = refine(model, &ev, &cfg, params(0.0));
-            assert!((p.knee.shift - 0.03).abs() < 0.01, "{p:?}");
-            let fixed = FitConfig {
-                knee_timing: false,
-                ..FitConfig::default()
-            };
-            let (s_fixed, p_fixed) = refine(model, &ev, &fixed, params(0.0));
-            assert_eq!(p_fixed.knee.shift, 0.0);
-            assert!(s > s_fixed, "{s} vs {s_fixed}");
-        });
-    }
-
-    fn with_swing(swing_scale: f64) -> GaitParams {
-        let mut p = params(0.0);
-        p.knee.swing_scale = swing_scale;
-        p
-    }
-
-    /// The swing scale leaves loading response and mid stance alone and raises the swing peak by its share
-    /// of the hump above the curve's minimum.
-    #[test]
-    fn swing_scale_changes_the_knee_in_swing_only() {
-        with_model(|model| {
-            let curve = &model.curves.knee.mean;
-            let (plain, big) = (with_swing(1.0), with_swing(1.3));
-            let mut peak_gain: f64 = 0.0;
-            for k in 0..model.track.frames.len() {
-                let (a, b) = (model.pose(&plain, k), model.pose(&big, k));
-                for (pa, pb) in [(&a.right, &b.right), (&a.left, &b.left)] {
-                    let d = pb.knee_deg - pa.knee_deg;
-                    if pa.phase < 0.4 {
-                        assert_eq!(d, 0.0, "stance at phase {}", pa.phase);
-                    }
-                    let expected =
-                        0.3 * swing_weight(pa.phase) * (curve.sample(pa.phase) - curve.min());
-                    assert!((d - expected).abs() < 1e-9, "phase {}", pa.phase);
-                    assert!(d >= -1e-9);
-                    peak_gain = peak_gain.max(d);
-                    assert_eq!(pb.hip_deg, pa.hip_deg);
-                    assert_eq!(pb.ankle_deg, pa.ankle_deg);
-                }
-            }
-            // The Schwartz swing peak is about 60 deg over a minimum near 5: 0.3 of that is about 16 deg.
-            assert!(peak_gain > 14.0 && peak_gain < 19.0, "{peak_gain}");
-        });
-    }
-
-    /// A knee that flexes 16 deg further in swing than the curve: fitted with the swing scale, the knee
-    /// follows it (scale, offset and swing scale trade off a little, so the angles are compared, not the
-    /// parameters); without it, the fit cannot.
-    #[test]
-    fn refine_recovers_the_knee_swing_hump_only_when_asked() {
-        with_model(|model| {
-            let truth = with_swing(1.3);
-            let ev = evidence(model, &truth);
-            let knee_rms = |p: &GaitParams| {
-                let n = model.track.frames.len();
-                let sq: f64 = (0..n)
-                    .map(|k| {
-                        let (a, b) = (model.pose(p, k), model.pose(&truth, k));
-                        (a.right.knee_deg - b.right.knee_deg).powi(2)
-                            + (a.left.knee_deg - b.left.knee_deg).powi(2)
-                    })
-                    .sum();
-                (sq / (2 * n) as f64).sqrt()
-            };
-            let (s, p) = refine(model, &ev, &FitConfig::default(), with_swing(1.0));
-            assert!(p.knee.swing_scale > 1.1, "{p:?}");
-            let fixed = FitConfig {
-                knee_swing: false,
-                ..FitConfig::default()
-            };
-            let (s_fixed, p_fixed) = refine(model, &ev, &fixed, with_swing(1.0));
-            assert_eq!(p_fixed.knee.swing_scale, 1.0);
-            assert!(s > s_fixed, "{s} vs {s_fixed}");
-            let (rms, rms_fixed) = (knee_rms(&p), knee_rms(&p_fixed));
-            assert!(rms < 1.0 && rms < 0.3 * rms_fixed, "{rms} vs {rms_fixed}");
-        });
-    }
-
-    #[test]
-    fn swing_weight_is_zero_in_stance_one_in_swing_and_smooth() {
-        assert_eq!(swing_weight(0.0), 0.0);
-        assert_eq!(swing_weight(0.2), 0.0);
-        assert_eq!(swing_weight(0.4), 0.0);
-        assert_eq!(swing_weight(0.5), 1.0);
-        assert_eq!(swing_weight(0.75), 1.0);
-        assert_eq!(swing_weight(0.9), 1.0);
-        assert_eq!(swing_weight(1.0), 0.0);
-        assert_eq!(swing_weight(1.75), 1.0);
-        for i in 0..1000 {
-            let q = f64::from(i) / 1000.0;
-            assert!(
-                (swing_weight(q + 0.001) - swing_weight(q)).abs() < 0.016,
-                "{q}"
-            );
-        }
-    }
-}
+#[path = "fit_tests.rs"]
+mod tests;

@@ -6,7 +6,6 @@
 //! In: [`MotionEdges`] and [`GlobalMotion`]. Out: [`GaitFit`]: the rigid model's per-frame angles and 2-D
 //! joints, the fitted parameters, leg widths and the occlusion model, which initialise the contours.
 
-pub mod body2d;
 pub mod evidence;
 pub mod fit;
 pub mod hermite;
@@ -19,7 +18,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use self::body2d::LegWidths;
 use self::evidence::{FrameEvidence, Rect};
 use self::fit::{FitConfig, GaitParams, Leg, Model, RigidFit, RigidFrame, Track};
 use self::hough::{
@@ -27,13 +25,15 @@ use self::hough::{
 };
 use self::normative::NormativeCurves;
 use self::occlusion::{Occlusion, OcclusionConfig};
+use crate::body::body2d::LegWidths;
 use crate::body::Proportions;
 use crate::global::GlobalMotion;
-use crate::plane::Plane;
+use crate::io::plane::Plane;
 use crate::preprocess::MotionEdges;
 
 /// Settings of the gait model.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModelConfig {
     /// Body proportions (Winter's).
     pub proportions: Proportions,
@@ -202,8 +202,8 @@ fn hough_widths(
             let f = model.pose(params, k);
             let ev = &raw[k];
             let o = DVec2::new(ev.rect.x0 as f64, ev.rect.y0 as f64);
-            let knees = [f.left.joints.knee, f.right.joints.knee];
-            [(Leg::Left, f.left), (Leg::Right, f.right)]
+            let knees = [f.legs.left.joints.knee, f.legs.right.joints.knee];
+            [(Leg::Left, f.legs.left), (Leg::Right, f.legs.right)]
                 .into_iter()
                 .filter(move |(leg, pose)| {
                     // The far leg only where the occlusion model says it is (almost) wholly visible.
@@ -321,7 +321,7 @@ fn eq4_inliers(mut pairs: Vec<LinePair>) -> Option<(f64, usize)> {
 }
 
 /// The knee-above pairs Eq. 4 may average with [`KneeAboveFrames::ClearOfOtherLeg`]: those of frames where
-/// the other leg's thigh is clear of this one at the knee (METHOD.md 1.5: reject the frames where the legs
+/// the other leg's thigh is clear of this one at the knee (docs/method.md 1.5: reject the frames where the legs
 /// overlap), and not faint.
 ///
 /// `frames` holds each frame's pair (its width read at the knee) and how far the other leg's knee lies
@@ -448,7 +448,7 @@ pub fn estimate_with_evidence(
     let keep: Vec<bool> = posed
         .iter()
         .map(|f| {
-            let legs_in = [&f.left, &f.right].iter().all(|l| {
+            let legs_in = [&f.legs.left, &f.legs.right].iter().all(|l| {
                 let j = &l.joints;
                 [j.hip, j.knee, j.ankle, j.heel, j.toe]
                     .into_iter()

@@ -5,7 +5,7 @@
 //!
 //! **Method.**
 //! * Background `B_t`: per-pixel median of the frames within ±[`PreprocessConfig::background_half_window_s`]
-//!   of `t` (`METHOD.md` §1.1). It is computed on a key grid every [`PreprocessConfig::background_step_s`]
+//!   of `t` (`docs/method.md` §1.1). It is computed on a key grid every [`PreprocessConfig::background_step_s`]
 //!   with a sliding 256-bin histogram per pixel and an incremental median pointer (`background.rs`): each
 //!   frame is added and removed once, no sort per pixel per frame.
 //! * Foreground `M_t = dilate(|I_t − B_t| > τ)` with τ = [`PreprocessConfig::foreground_threshold`].
@@ -15,7 +15,7 @@
 //! mask is not stored; the key backgrounds are (one plane per key, 1/5 of the frames at the defaults), so
 //! [`MotionEdges::foreground`] recomputes `M_t` from the sequence for any stage that needs it.
 //!
-//! **Deviations.** The paper names neither the edge operator nor the window; these are the `METHOD.md`
+//! **Deviations.** The paper names neither the edge operator nor the window; these are the `docs/method.md`
 //! proposals, with the window widened from ±10-15 frames to ±1 s so that a stance foot (stationary for about
 //! 0.6 s, 60 % of a one-second stride) is still removed from the background. Interlaced video is not
 //! de-interlaced here.
@@ -32,12 +32,12 @@ use thiserror::Error;
 pub use background::{key_backgrounds, KeyGrid};
 pub use edges::{foreground_mask, moving_edge_frame, moving_edge_frame_with, EdgeScratch};
 
+use crate::io::plane::Plane;
 use crate::io::{Sequence, SequenceInfo};
-use crate::plane::Plane;
 
 /// Pre-processing settings. Times are in seconds, so the defaults hold at any frame rate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PreprocessConfig {
     /// Half-width of the temporal-median window, seconds (default 1.0: ±25 frames at 25 fps). A pixel must be
     /// covered by the walker for less than half the window to be background; a stance foot covers it ~0.6 s.
@@ -45,16 +45,15 @@ pub struct PreprocessConfig {
     /// Spacing of the key backgrounds, seconds (default 0.2: every 5 frames at 25 fps). Frames between keys
     /// use their key's background; the background drifts little in 0.2 s.
     pub background_step_s: f64,
-    /// Foreground threshold τ on `|I_t − B_t|`, grey levels (default 20, inside `METHOD.md`'s 15-25).
+    /// Foreground threshold τ on `|I_t − B_t|`, grey levels (default 20, inside `docs/method.md`'s 15-25).
     pub foreground_threshold: u8,
-    /// Dilation radius of the foreground mask, pixels (default 2, `METHOD.md` §1.1): the Sobel kernel's reach
+    /// Dilation radius of the foreground mask, pixels (default 2, `docs/method.md` §1.1): the Sobel kernel's reach
     /// (1 px) plus 1 px, so the edges on both sides of the walker's outline are kept. A property of the edge
     /// operator, not of the walker's size, so it is in pixels.
     pub dilate_px: usize,
     /// The median takes every `background_sample`-th frame of its window (default 1: every frame). 2 halves
-    /// the histogram work (at 25 fps a ±1 s window still holds 26 frames); measured on the 20 synthetic
-    /// seeds the final capture stays within 0.05 deg, but the rigid model's knee on the cluttered seed with a
-    /// second walker worsens from 10.8 to 13.7 deg RMS, so the default keeps every frame.
+    /// the histogram work (at 25 fps a ±1 s window still holds 26 frames) but costs the rigid model accuracy
+    /// in clutter (docs/method.md 0.1), so the default keeps every frame.
     pub background_sample: usize,
 }
 
@@ -288,7 +287,7 @@ pub fn benchmark(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_walker::{TestScene, TestWalker};
+    use crate::synth::test_walker::{TestScene, TestWalker};
 
     #[test]
     fn walker_edges_survive_and_static_clutter_does_not() {

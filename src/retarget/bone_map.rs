@@ -58,7 +58,8 @@ pub const REQUIRED: [&str; 7] = [
 ];
 
 /// A bone-name preset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Preset {
     /// Mixamo (`mixamorig:Hips`, `LeftUpLeg`, `LeftLeg`, `LeftFoot`, `LeftToeBase`).
     Mixamo,
@@ -292,7 +293,7 @@ pub fn normalise(name: &str) -> NormalisedName {
 #[derive(Debug, Error)]
 pub enum BoneMapError {
     /// The map file could not be read.
-    #[error("cannot read the bone map {path}: {source}")]
+    #[error("cannot read the bone map {path}")]
     Read {
         /// The file.
         path: PathBuf,

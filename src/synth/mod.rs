@@ -10,13 +10,16 @@
 //! drift; pelvic rotation of 4-6 degrees (Eq. 2) shifting the hips in antiphase; vertical oscillation of
 //! 0.011-0.015 H lowest just after heel strike; the pelvis path keeps the stance foot planted, which fixes the
 //! stride length from the leg geometry. The truth angles are computed from the drawn joints with
-//! [`crate::angles::leg_angles`], so they equal what any stage would measure from those joints.
+//! [`crate::body::angles::leg_angles`], so they equal what any stage would measure from those joints.
 //!
 //! `truth.json` `extras` holds `generator` (the [`SynthConfig`]), `person` (everything drawn for the walker,
 //! including `leg_widths_px` at the hip, above and below the knee and at the ankle, `cadence_steps_per_min`,
 //! `stride_px`, `stride_m`, `stride_over_height`), `contact` (the largest stance-foot slide in px over one
 //! stance, the largest supporting-foot distance from the ground line and the deepest any foot dips below
 //! it), `ground_y_px`, `seed`, and `distractor` when there is one.
+
+#[cfg(test)]
+pub(crate) mod test_walker;
 
 mod figure;
 mod raster;
@@ -31,13 +34,15 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::angles::leg_angles;
+use crate::body::angles::leg_angles;
+use crate::body::Direction;
+use crate::capture::Extras;
 use crate::capture::{
     Capture, Contours, FrameRecord, HeelStrikes, LegContour, LegJoints, LegRecord, Legs, Source,
     Subject, CAPTURE_VERSION, TRUTH_FORMAT,
 };
+use crate::io::plane::Plane;
 use crate::output::{OutputError, Overwrite, StagedDir};
-use crate::plane::Plane;
 
 use raster::Canvas;
 use rng::Rng;
@@ -67,11 +72,11 @@ pub enum WalkDirection {
 }
 
 impl WalkDirection {
-    /// +1 for [`WalkDirection::Ltr`], -1 for [`WalkDirection::Rtl`].
-    pub fn sign(self) -> i8 {
+    /// The walking direction: [`Direction::LeftToRight`] for [`WalkDirection::Ltr`].
+    pub fn direction(self) -> Direction {
         match self {
-            Self::Ltr => 1,
-            Self::Rtl => -1,
+            Self::Ltr => Direction::LeftToRight,
+            Self::Rtl => Direction::RightToLeft,
         }
     }
 }
@@ -170,7 +175,7 @@ pub enum SynthError {
     #[error(transparent)]
     Output(#[from] OutputError),
     /// A frame could not be encoded.
-    #[error("cannot encode {path}: {source}")]
+    #[error("cannot encode {path}")]
     Encode {
         /// The file.
         path: String,
@@ -178,7 +183,7 @@ pub enum SynthError {
         source: image::ImageError,
     },
     /// The truth could not be serialised.
-    #[error("cannot write truth.json: {0}")]
+    #[error("cannot write truth.json")]
     Json(#[from] serde_json::Error),
 }
 
@@ -248,7 +253,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let (w, h) = (config.width as usize, config.height as usize);
     let (wf, hf) = (f64::from(config.width), f64::from(config.height));
     let n = config.frames;
-    let direction = config.direction.sign();
+    let direction = config.direction.direction();
     let style = match config.trousers {
         Trousers::Normal => LegStyle::Normal,
         Trousers::Wide => LegStyle::Wide,
@@ -273,11 +278,11 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let in_view = (wf - EXTENT_H * scale) / speed_px;
     let slack = (0.5 * (n as f64 - in_view)).clamp(0.0, 0.05 * n as f64);
     let t_centre = 0.5 * (n as f64 - 1.0) + rng.sym(slack);
-    let place_at = |traj: walker::Trajectory, tc: f64, ground: f64, dir: i8, s: f64| {
+    let place_at = |traj: walker::Trajectory, tc: f64, ground: f64, dir: Direction, s: f64| {
         let (x_c, _) = traj.at(tc);
         let (x_0, _) = traj.at(0.0);
         Placement {
-            x_at_0: 0.5 * wf - f64::from(dir) * (x_c - x_0) * s,
+            x_at_0: 0.5 * wf - dir.sign() * (x_c - x_0) * s,
             trajectory: traj,
             ground_y: ground,
             direction: dir,
@@ -408,7 +413,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
         extras["distractor"] = serde_json::json!({
             "height_px": d.place.scale,
             "direction": d.place.direction,
-            "velocity_px_per_frame": f64::from(d.place.direction) * d.place.trajectory.mean_speed() * d.place.scale,
+            "velocity_px_per_frame": d.place.direction.sign() * d.place.trajectory.mean_speed() * d.place.scale,
             "ground_y_px": d.place.ground_y,
         });
     }
@@ -425,7 +430,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             direction,
             height_px: scale,
             height_m: p.height_m,
-            velocity_px_per_frame: f64::from(direction) * speed_px,
+            velocity_px_per_frame: direction.sign() * speed_px,
             gait_period_frames: p.period_frames,
         },
         per_frame,
@@ -433,7 +438,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             left: strikes(0.5),
             right: strikes(0.0),
         }),
-        extras,
+        extras: Extras::from_json(extras),
     };
     Ok(SynthOutput {
         frames,
@@ -452,7 +457,7 @@ fn frame_record(
     index: usize,
     pose: &walker::Pose,
     fig: &figure::Figure,
-    direction: i8,
+    direction: Direction,
     scale: f64,
     width: f64,
     height: f64,

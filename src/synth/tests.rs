@@ -1,7 +1,7 @@
 //! Unit tests of the synthetic walker (integration tests that write files are in `tests/synth.rs`).
 
 use super::*;
-use crate::angles::leg_angles;
+use crate::body::angles::leg_angles;
 
 fn small(seed: u64) -> SynthConfig {
     SynthConfig {
@@ -236,7 +236,7 @@ fn per_seed_parameters_are_in_range() {
             ..SynthConfig::default()
         })
         .unwrap();
-        let p = &out.truth.extras["person"];
+        let p = &out.truth.extras.other["person"];
         let f = |k: &str| p[k].as_f64().unwrap();
         assert!((1.5..=1.95).contains(&f("height_m")));
         assert!((90.0..=125.0).contains(&f("cadence_steps_per_min")));
@@ -367,7 +367,7 @@ fn right_to_left_is_mirrored_with_the_left_leg_near() {
     })
     .unwrap();
     let t = &out.truth;
-    assert_eq!(t.subject.direction, -1);
+    assert_eq!(t.subject.direction, Direction::RightToLeft);
     assert!(t.subject.velocity_px_per_frame < 0.0);
     let first = &t.per_frame[0];
     let last = &t.per_frame[t.per_frame.len() - 1];

@@ -13,14 +13,15 @@ use glam::DVec2;
 use serde::Serialize;
 
 use super::rng::Rng;
-use crate::angles::{foot_direction, segment_direction};
+use crate::body::angles::{foot_direction, segment_direction};
+use crate::body::Direction;
 use crate::body::WINTER;
 use crate::model::hermite::PeriodicSpline;
 use crate::model::normative::NormativeCurves;
 
 /// Stature range in metres, from the issue (covers the 5th-95th percentile of adult women and men).
 pub(crate) const HEIGHT_M: (f64, f64) = (1.5, 1.95);
-/// Cadence range in steps per minute, from the issue (METHOD.md 3.3: 99-124 normal pace, wider for slow/fast).
+/// Cadence range in steps per minute, from the issue (docs/method.md 3.3: 99-124 normal pace, wider for slow/fast).
 pub(crate) const CADENCE: (f64, f64) = (90.0, 125.0);
 /// Amplitude scale per joint: +-20 % of the base curve's excursion (the issue).
 pub(crate) const AMPLITUDE_SCALE: (f64, f64) = (0.8, 1.2);
@@ -44,11 +45,11 @@ pub(crate) const DRIFT_OFFSET_DEG: f64 = 1.2;
 pub(crate) const WARP: f64 = 0.04;
 /// Pelvic axial rotation amplitude, degrees (Eq. 2; the paper's A_p ~ 5, Schwartz per-subject ~ 6).
 pub(crate) const PELVIS_AMP_DEG: (f64, f64) = (4.0, 6.0);
-/// Phase of the peak of right-hip-forward rotation after right heel strike (METHOD.md 1.4: about 8 %).
+/// Phase of the peak of right-hip-forward rotation after right heel strike (docs/method.md 1.4: about 8 %).
 pub(crate) const PELVIS_PEAK_PHASE: (f64, f64) = (0.05, 0.11);
-/// Vertical oscillation amplitude as a fraction of H (METHOD.md 1.4: A_y ~ 0.013 H).
+/// Vertical oscillation amplitude as a fraction of H (docs/method.md 1.4: A_y ~ 0.013 H).
 pub(crate) const BOB_AMP: (f64, f64) = (0.011, 0.015);
-/// Phase of the lowest body position after each heel strike (METHOD.md 1.4: 2-5 %).
+/// Phase of the lowest body position after each heel strike (docs/method.md 1.4: 2-5 %).
 pub(crate) const BOB_LOW_PHASE: (f64, f64) = (0.02, 0.06);
 /// Minimum toe clearance of the swing foot, units of H: about 1.4 cm for a 1.75 m adult (typical 1-2 cm).
 const TOE_CLEARANCE: f64 = 0.008;
@@ -494,11 +495,11 @@ impl Person {
         &self,
         t: f64,
         pelvis: DVec2,
-        direction: i8,
+        direction: Direction,
         scale: f64,
         drift: bool,
     ) -> Pose {
-        let dir = f64::from(direction.signum());
+        let dir = direction.sign();
         let rot = self.pelvis_rotation_deg(t);
         let shift = 0.5 * WINTER.hip_width * rot.to_radians().sin() * scale;
         let hips = [
@@ -569,7 +570,15 @@ impl Person {
         let n = (span * TRAJECTORY_STEPS_PER_FRAME).ceil().max(2.0) as usize;
         let dt = span / n as f64;
         let poses: Vec<Pose> = (0..=n)
-            .map(|i| self.pose(t0 + dt * i as f64, DVec2::ZERO, 1, 1.0, drift))
+            .map(|i| {
+                self.pose(
+                    t0 + dt * i as f64,
+                    DVec2::ZERO,
+                    Direction::LeftToRight,
+                    1.0,
+                    drift,
+                )
+            })
             .collect();
         let mut out = Vec::with_capacity(n + 1);
         let mut pos = 0.0;
@@ -777,7 +786,7 @@ pub(crate) struct Placement {
     pub(crate) x_at_0: f64,
     /// Ground line (pixels).
     pub(crate) ground_y: f64,
-    pub(crate) direction: i8,
+    pub(crate) direction: Direction,
     /// Pixels per unit of H (the person's pixel height).
     pub(crate) scale: f64,
 }
@@ -788,7 +797,7 @@ impl Placement {
         let (x, h) = self.trajectory.at(t);
         let (x0, _) = self.trajectory.at(0.0);
         DVec2::new(
-            self.x_at_0 + f64::from(self.direction) * (x - x0) * self.scale,
+            self.x_at_0 + self.direction.sign() * (x - x0) * self.scale,
             self.ground_y - h * self.scale,
         )
     }
@@ -857,53 +866,5 @@ fn draw_palette(rng: &mut Rng) -> Palette {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn placed(seed: u64) -> (Person, Placement) {
-        let p = Person::draw(&mut Rng::new(seed), 25.0, LegStyle::Normal);
-        let place = Placement {
-            trajectory: p.trajectory(-5.0, 105.0),
-            x_at_0: 0.0,
-            ground_y: 500.0,
-            direction: 1,
-            scale: 300.0,
-        };
-        (p, place)
-    }
-
-    #[test]
-    fn stride_and_ground_contact_are_plausible() {
-        for seed in 0..30 {
-            let (p, place) = placed(seed);
-            let stride = place.trajectory.mean_speed() * p.period_frames;
-            let (amp, low) = place.trajectory.vertical_fit(|t| p.phase(t));
-            let s = p.contact_stats(0.0, 100.0, &place);
-            eprintln!(
-                "seed {seed} boosts {:?} {:?} stride {stride:.3} amp {amp:.4} low {low:.3} {s:?}",
-                p.push_off_ankle_boost_deg, p.swing_knee_boost_deg
-            );
-            assert!(
-                (0.65..1.05).contains(&stride),
-                "seed {seed}: stride {stride} H"
-            );
-            assert!(s.max_stance_slide_px < 15.0, "seed {seed}: {s:?}");
-            assert!(s.max_below_ground_px < 12.0, "seed {seed}: {s:?}");
-            assert!(s.max_support_ground_error_px < 5.0, "seed {seed}: {s:?}");
-            assert!((0.009..0.016).contains(&amp) && (0.01..0.07).contains(&low));
-        }
-    }
-
-    #[test]
-    fn knee_never_hyperextends() {
-        for seed in 0..30 {
-            let p = Person::draw(&mut Rng::new(seed), 25.0, LegStyle::Normal);
-            for i in 0..400 {
-                let t = i as f64 * 0.37;
-                for leg in [RIGHT, LEFT] {
-                    assert!(p.leg_angles(leg, t, true).1 >= 0.0);
-                }
-            }
-        }
-    }
-}
+#[path = "walker_tests.rs"]
+mod tests;

@@ -5,13 +5,19 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
+use gaitcap::body::body2d::LegGeometry;
 use gaitcap::body::WINTER;
 use gaitcap::capture::Capture;
 use gaitcap::io::{Sequence, SequenceInfo};
-use gaitcap::model::body2d::LegGeometry;
 use gaitcap::model::normative::NormativeCurves;
 use gaitcap::synth::{Background, SynthConfig, Trousers, WalkDirection};
+/// The `gaitcap` binary under test, as a command to add arguments to.
+pub fn gaitcap() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gaitcap"))
+}
+
 /// How many seeds to run: `GAITCAP_SEEDS` if set (for a quicker look), else 20.
 pub fn seed_count() -> u64 {
     std::env::var("GAITCAP_SEEDS")
@@ -62,7 +68,7 @@ pub fn scene_name(cfg: &SynthConfig) -> String {
 }
 
 /// The in-memory sequence of a synthetic render, as the frame reader would give it.
-pub fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::plane::Plane<u8>>) -> Sequence {
+pub fn sequence(cfg: &SynthConfig, gray: Vec<gaitcap::io::plane::Plane<u8>>) -> Sequence {
     Sequence {
         info: SequenceInfo {
             width: cfg.width as usize,

@@ -21,10 +21,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use super::capture::{capture_one, Args, Settings, Target};
-use crate::batch::{
-    check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary,
-    GaitSummary, Job, Status, SummaryRow,
+use crate::cli::batch::{
+    check_summary_path, finished_capture, jobs_from_inputs, read_manifest, write_summary, Job,
+    Status, SummaryNumbers, SummaryRow,
 };
+use crate::cli::exit::Lib;
 use crate::output::Overwrite;
 
 /// Most sequences run at once when `--jobs` is not given, whatever the core count. Each sequence's pipeline
@@ -44,15 +45,15 @@ const TICK: Duration = Duration::from_millis(200);
 pub fn run(args: &Args, settings: &Settings) -> Result<()> {
     let jobs = plan(args)?;
     if let Some(p) = &args.summary {
-        check_summary_path(p, settings.overwrite)?;
+        check_summary_path(p, settings.overwrite).lib()?;
     }
     let total = jobs.len();
     let started = Instant::now();
     // Already captured: skipped without --force (checked up front so the ETA counts only real work).
-    let finished: Vec<Option<GaitSummary>> = jobs
+    let finished: Vec<Option<SummaryNumbers>> = jobs
         .par_iter()
         .map(|j| match settings.overwrite {
-            Overwrite::Refuse => finished_capture(&j.output).map(|c| GaitSummary::of(&c)),
+            Overwrite::Refuse => finished_capture(&j.output).map(|c| SummaryNumbers::of(&c)),
             Overwrite::Force => None,
         })
         .collect();
@@ -138,7 +139,7 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
         print_table(&rows, started.elapsed().as_secs_f64(), workers);
     }
     if let Some(p) = &args.summary {
-        write_summary(p, &rows, settings.overwrite)?;
+        write_summary(p, &rows, settings.overwrite).lib()?;
     }
     let failed = rows.iter().filter(|r| r.status == Status::Failed).count();
     if failed > 0 {
@@ -153,7 +154,7 @@ pub fn run(args: &Args, settings: &Settings) -> Result<()> {
 /// The jobs of this command: from the manifest or the inputs, then this shard's share.
 fn plan(args: &Args) -> Result<Vec<Job>> {
     let jobs = if let Some(m) = &args.manifest {
-        read_manifest(m)?
+        read_manifest(m).lib()?
     } else {
         let Some(out) = &args.output else {
             bail!("a batch needs --output, the folder that gets one folder per sequence");
@@ -183,7 +184,7 @@ fn capture_job(job: &Job, args: &Args, settings: &Settings) -> SummaryRow {
     let target = Target {
         input: &job.input,
         output: &job.output,
-        height_m: job.height_m.unwrap_or(args.height_m),
+        height_m: job.height_m.unwrap_or(settings.pipeline.height_m),
         fps: job.fps.or(args.fps),
     };
     let result = catch_unwind(AssertUnwindSafe(|| {
@@ -192,7 +193,7 @@ fn capture_job(job: &Job, args: &Args, settings: &Settings) -> SummaryRow {
     let time = started.elapsed().as_secs_f64();
     match result {
         Ok(Ok(c)) => {
-            let gait = GaitSummary::of(&c.capture);
+            let gait = SummaryNumbers::of(&c.capture);
             SummaryRow::new(job, Status::Ok, Some(&gait), time, None)
         }
         Ok(Err(e)) => SummaryRow::new(job, Status::Failed, None, time, Some(one_line(&e))),

@@ -12,12 +12,13 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::batch;
-use crate::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::capture::Capture;
-use crate::export::{write_all, ExportConfig, Format};
-use crate::io::{self, InputConfig};
+use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
+use crate::cli::exit::Lib;
+use crate::config;
+use crate::output::export::{write_all, ExportConfig, Format};
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
-use crate::pipeline::{self, PipelineConfig, Stage, DEFAULT_HEIGHT_M};
+use crate::pipeline::{CaptureOptions, PipelineConfig, Stage};
 use crate::rig::{self, Arms, RigConfig};
 
 /// Arguments of `gaitcap capture`.
@@ -27,7 +28,7 @@ pub struct Args {
     /// Sequences: frame folders (PNG/JPEG) or videos (mp4, avi, mov, mkv, webm), or folders of sequences
     #[arg(
         value_name = "INPUT",
-        required_unless_present = "manifest",
+        required_unless_present_any = ["manifest", "print_config"],
         conflicts_with = "manifest"
     )]
     pub inputs: Vec<PathBuf>,
@@ -36,7 +37,7 @@ pub struct Args {
     #[arg(
         short,
         long,
-        required_unless_present = "manifest",
+        required_unless_present_any = ["manifest", "print_config"],
         conflicts_with = "manifest"
     )]
     pub output: Option<PathBuf>,
@@ -56,9 +57,10 @@ pub struct Args {
     /// Write a batch summary, one row per sequence: `.csv` or `.jsonl`
     #[arg(long, value_name = "FILE")]
     pub summary: Option<PathBuf>,
-    /// The walker's height in metres: sets the pixel-to-metre scale of stride, speed and exports
-    #[arg(long, default_value_t = DEFAULT_HEIGHT_M)]
-    pub height_m: f64,
+    /// The walker's height in metres: sets the pixel-to-metre scale of stride, speed and exports (default:
+    /// `height_m` of the --config file, else 1.75)
+    #[arg(long)]
+    pub height_m: Option<f64>,
     /// Frame rate (default: the video's own, or 25 for a frame folder)
     #[arg(long)]
     pub fps: Option<f64>,
@@ -74,6 +76,51 @@ pub struct Args {
     /// Print no progress (and, for a batch, no summary table; failures are still reported)
     #[arg(long, short)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
+}
+
+/// The pipeline's settings, from a file, shown or applied (shared by the commands that run the pipeline).
+#[derive(Debug, clap::Args)]
+pub struct SettingsArgs {
+    /// Settings of every stage from a TOML file (keys it does not hold keep their defaults; see
+    /// --print-config)
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Print the full effective settings as TOML (readable by --config) and exit
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+impl SettingsArgs {
+    /// The effective settings: the --config file's, or the defaults, with the walker's height from
+    /// `height_m` when given; checked.
+    ///
+    /// # Errors
+    /// A settings file that cannot be read, has unknown keys or values out of range.
+    pub fn pipeline(&self, height_m: Option<f64>) -> Result<PipelineConfig> {
+        let mut cfg = match &self.config {
+            Some(path) => config::read(path).lib()?,
+            None => PipelineConfig::default(),
+        };
+        if let Some(h) = height_m {
+            cfg.height_m = h;
+        }
+        cfg.validate().lib()?;
+        Ok(cfg)
+    }
+
+    /// Prints `cfg` as TOML when --print-config is given; returns whether it did.
+    ///
+    /// # Errors
+    /// The TOML encoder's.
+    #[allow(clippy::print_stdout)]
+    pub fn print(&self, cfg: &PipelineConfig) -> Result<bool> {
+        if self.print_config {
+            print!("{}", config::to_toml(cfg)?);
+        }
+        Ok(self.print_config)
+    }
 }
 
 const AFTER_HELP: &str = "\
@@ -91,7 +138,7 @@ Examples:
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
-        .map_err(|e: crate::batch::BatchError| e.to_string())
+        .map_err(|e: crate::cli::batch::BatchError| e.to_string())
 }
 
 fn formats(names: &[String]) -> Result<Vec<Format>> {
@@ -111,6 +158,8 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
 /// What every capture of one command shares.
 #[derive(Debug)]
 pub(crate) struct Settings {
+    /// Every stage's settings (the walker's height the default for sequences that give none).
+    pub pipeline: PipelineConfig,
     /// Export formats.
     pub formats: Vec<Format>,
     /// Arm motion in the exports.
@@ -154,37 +203,42 @@ pub(crate) fn capture_one(
     progress: &mut dyn FnMut(String),
 ) -> Result<Captured> {
     // Refuse an existing output before any work is done.
-    let staged = StagedDir::new(target.output, settings.overwrite)?;
+    let staged = StagedDir::new(target.output, settings.overwrite).lib()?;
     progress(format!("reading {}", target.input.display()));
-    let seq = io::open(
-        target.input,
-        &InputConfig {
-            fps: target.fps,
-            keep_colour: false,
+    let options = CaptureOptions {
+        settings: PipelineConfig {
+            height_m: target.height_m,
+            ..settings.pipeline.clone()
         },
-    )?;
-    let cfg = PipelineConfig {
-        height_m: target.height_m,
-        ..PipelineConfig::default()
+        fps: target.fps,
     };
     let mut last = Instant::now();
     let mut timings: Vec<(Stage, f64)> = Vec::new();
     let mut current: Option<Stage> = None;
-    let out = pipeline::run(&seq, &cfg, &mut |stage| {
+    let out = crate::capture_with(target.input, &options, &mut |stage| {
         if let Some(s) = current.replace(stage) {
             timings.push((s, last.elapsed().as_secs_f64()));
         }
         last = Instant::now();
-        progress(format!("{} ({} frames)", stage.label(), seq.info.frames));
+        progress(stage.label().to_string());
     })
-    .with_context(|| format!("cannot capture {}", target.input.display()))?;
+    .map_err(|e| {
+        // The stages' failures say which input they are about; reading one names it already.
+        let about_input = matches!(e, crate::Error::Pipeline(_) | crate::Error::Config(_));
+        let e = anyhow::Error::new(e);
+        if about_input {
+            e.context(format!("cannot capture {}", target.input.display()))
+        } else {
+            e
+        }
+    })?;
     if let Some(s) = current {
         timings.push((s, last.elapsed().as_secs_f64()));
     }
     progress("writing results".into());
     let capture = out.capture;
     let json = serde_json::to_vec_pretty(&capture)?;
-    write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json)?;
+    write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json).lib()?;
     if !settings.formats.is_empty() {
         let rig = rig::build(
             &capture,
@@ -192,17 +246,19 @@ pub(crate) fn capture_one(
                 arms: settings.arms,
                 ..RigConfig::default()
             },
-        )?;
+        )
+        .lib()?;
         let export = ExportConfig {
             formats: settings.formats.clone(),
             ..ExportConfig::default()
         };
-        write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse)?;
+        write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse).lib()?;
     }
     progress("writing report.html".into());
     crate::report::html::write(&staged.path().join("report.html"), &capture, target.input)
+        .lib()
         .context("cannot write report.html")?;
-    let dir = staged.commit()?;
+    let dir = staged.commit().lib()?;
     Ok(Captured {
         capture,
         dir,
@@ -215,7 +271,12 @@ pub(crate) fn capture_one(
 /// # Errors
 /// Bad input, no walker found, or an output that cannot be written; for a batch, any sequence failed.
 pub fn run(args: &Args) -> Result<()> {
+    let pipeline = args.settings.pipeline(args.height_m)?;
+    if args.settings.print(&pipeline)? {
+        return Ok(());
+    }
     let settings = Settings {
+        pipeline,
         formats: formats(&args.format)?,
         arms: args.arms,
         overwrite: if args.force {
@@ -242,7 +303,7 @@ pub fn run(args: &Args) -> Result<()> {
         &Target {
             input,
             output,
-            height_m: args.height_m,
+            height_m: settings.pipeline.height_m,
             fps: args.fps,
         },
         &settings,
@@ -274,9 +335,9 @@ fn run_single(target: &Target<'_>, settings: &Settings, quiet: bool) -> Result<(
     if quiet {
         return Ok(());
     }
-    let gait = &capture.extras["gait"];
-    for w in capture.extras["warnings"].as_array().into_iter().flatten() {
-        eprintln!("warning: {}", w.as_str().unwrap_or_default());
+    let gait = capture.extras.gait.as_ref();
+    for w in capture.extras.warnings() {
+        eprintln!("warning: {w}");
     }
     let total = started.elapsed().as_secs_f64();
     let frames = capture.source.frames;
@@ -290,12 +351,12 @@ fn run_single(target: &Target<'_>, settings: &Settings, quiet: bool) -> Result<(
     );
     println!(
         "  walking {}, gait period {:.2} frames ({:.2} s), cadence {:.1} steps/min, stride {:.2} m, speed {:.2} m/s (height {} m)",
-        gait["direction"].as_str().unwrap_or_default(),
+        gait.map_or("", |g| g.direction.label()),
         capture.subject.gait_period_frames,
-        gait["period_s"].as_f64().unwrap_or_default(),
-        gait["cadence_steps_per_min"].as_f64().unwrap_or_default(),
-        gait["stride_m"].as_f64().unwrap_or_default(),
-        gait["speed_m_per_s"].as_f64().unwrap_or_default(),
+        gait.map_or(0.0, |g| g.period_s),
+        gait.map_or(0.0, |g| g.cadence_steps_per_min),
+        gait.map_or(0.0, |g| g.stride_m),
+        gait.map_or(0.0, |g| g.speed_m_per_s),
         target.height_m
     );
     let stages: Vec<String> = timings

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::capture::Capture;
+use crate::cli::exit::Lib;
 use crate::output::OutputError;
 use crate::report::html;
 
@@ -32,13 +33,14 @@ pub struct Args {
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
     if args.output.exists() && !args.force {
-        return Err(OutputError::Exists {
+        return Err(crate::Error::from(OutputError::Exists {
             path: args.output.display().to_string(),
-        }
+        })
         .into());
     }
-    let capture = Capture::read(&args.capture)?;
+    let capture = Capture::read(&args.capture).lib()?;
     html::write(&args.output, &capture, &args.frames)
+        .lib()
         .with_context(|| format!("cannot write the report {}", args.output.display()))?;
     println!("wrote {}", args.output.display());
     Ok(())

@@ -21,7 +21,8 @@ use crate::output::{OutputError, Overwrite, StagedFiles};
 use crate::rig::Rig;
 
 /// An export format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Format {
     /// Biovision hierarchy `.bvh`, with `NAME.csv` of per-frame confidence and gait events beside it.
@@ -40,7 +41,8 @@ impl Format {
 }
 
 /// Length unit of BVH files.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Units {
     /// Metres.
     M,
@@ -77,22 +79,22 @@ impl Default for ExportConfig {
 #[derive(Debug, Error)]
 pub enum ExportError {
     /// BVH writer.
-    #[error("BVH export: {0}")]
+    #[error("cannot export BVH")]
     Bvh(#[from] bvh::BvhError),
     /// glTF writer.
-    #[error("glTF export: {0}")]
+    #[error("cannot export glTF")]
     Gltf(#[from] gltf::GltfError),
     /// USD writer.
-    #[error("USD export: {0}")]
+    #[error("cannot export USD")]
     Usd(#[from] usd::UsdError),
     /// Camera file.
-    #[error("camera export: {0}")]
+    #[error("cannot export the camera")]
     Camera(#[from] crate::exporters::CameraError),
     /// Writing files.
     #[error(transparent)]
     Output(#[from] OutputError),
     /// A plain I/O error while writing a staged file.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// File.
         path: String,
@@ -388,11 +390,12 @@ fn contour_svg(capture: &Capture, f: &crate::capture::FrameRecord) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::body::Direction;
     use crate::rig::{build, fixture::normative_capture, RigConfig};
 
     #[test]
     fn contour_points_reproject_onto_the_capture_contours() {
-        for dir in [1i8, -1] {
+        for dir in [Direction::LeftToRight, Direction::RightToLeft] {
             let mut cap = normative_capture(dir, 5, &[]);
             for f in &mut cap.per_frame {
                 let j = f.legs.left.joints_px;

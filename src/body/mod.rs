@@ -1,14 +1,24 @@
-//! Anthropometric body proportions (fractions of stature H).
+//! The walker's body: anthropometric proportions (fractions of stature H, here), the joint-angle definitions
+//! ([`angles`]), the 2-D leg geometry shared by the model, contours, capture, rig and synth ([`body2d`]), and the
+//! walking direction and legs ([`side`]).
+//!
 //!
 //! Source: Winter DA, *Biomechanics and Motor Control of Human Movement* (4th ed., 2009), Fig. 4.1, after
-//! Drillis & Contini (1966); copied in `shared/data/anthropometry.csv` with provenance. The sagittal leg depths
+//! Drillis & Contini (1966); copied in `src/model/data/anthropometry.csv` with provenance. The sagittal leg depths
 //! (widths seen from the side) are not in Drillis & Contini: they are approximate adult values, which is why the
 //! method re-estimates leg widths by Hough (Eq. 4 of the paper).
+
+pub mod angles;
+pub mod body2d;
+pub mod side;
+
+pub use side::{Direction, Leg, PerLeg};
 
 use serde::{Deserialize, Serialize};
 
 /// Heights above the floor and segment lengths, as fractions of stature.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Proportions {
     /// Hip joint (greater trochanter) height: 0.530 H.
     pub hip_height: f64,
@@ -52,7 +62,7 @@ impl Default for Proportions {
     }
 }
 
-/// Winter's proportions (Fig. 4.1), the values in `shared/data/anthropometry.csv`.
+/// Winter's proportions (Fig. 4.1), the values in `src/model/data/anthropometry.csv`.
 pub const WINTER: Proportions = Proportions {
     hip_height: 0.530,
     knee_height: 0.285,

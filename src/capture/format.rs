@@ -1,5 +1,5 @@
 //! The capture file, `capture.json` (format `gaitcap.capture`, version 1): the contract between the extraction
-//! stages, the rig and exporters, the scripts and the users. Field for field as `CONVENTIONS.md` specifies it.
+//! stages, the rig and exporters, the scripts and the users. Field for field as `docs/conventions.md` specifies it.
 //!
 //! The same per-frame records are used by the synthetic walker's ground truth (`truth.json`), which adds
 //! `visible` per frame and `heel_strikes` per leg. Readers ignore fields they do not know; a file of a newer
@@ -9,6 +9,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use super::Extras;
+use crate::body::Direction;
+use crate::body::PerLeg;
 
 /// The `format` string of a capture file.
 pub const CAPTURE_FORMAT: &str = "gaitcap.capture";
@@ -37,7 +41,7 @@ pub struct Source {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Subject {
     /// +1 when walking towards +x (left to right on screen), -1 otherwise.
-    pub direction: i8,
+    pub direction: Direction,
     /// Standing height in pixels.
     pub height_px: f64,
     /// Standing height in metres (given by the user, default 1.75 m, or known for synthetic data).
@@ -70,7 +74,7 @@ pub struct LegRecord {
     pub hip_deg: f64,
     /// Knee flexion.
     pub knee_deg: f64,
-    /// Ankle dorsiflexion (see `CONVENTIONS.md`).
+    /// Ankle dorsiflexion (see `docs/conventions.md`).
     pub ankle_deg: f64,
     /// Confidence in [0, 1]: low where the leg is occluded or edge evidence is weak.
     pub confidence: f64,
@@ -78,14 +82,8 @@ pub struct LegRecord {
     pub joints_px: LegJoints,
 }
 
-/// Both legs. Left and right are the walker's own (see `CONVENTIONS.md`, "Walking direction and sides").
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Legs {
-    /// The walker's left leg.
-    pub left: LegRecord,
-    /// The walker's right leg.
-    pub right: LegRecord,
-}
+/// Both legs. Left and right are the walker's own (see `docs/conventions.md`, "Walking direction and sides").
+pub type Legs = PerLeg<LegRecord>;
 
 /// Front and back outline of a leg, hip to ankle.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -126,13 +124,7 @@ pub struct FrameRecord {
 }
 
 /// Heel-strike frames (real-valued, sub-frame) per leg.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct HeelStrikes {
-    /// Left heel strikes, frames.
-    pub left: Vec<f64>,
-    /// Right heel strikes, frames.
-    pub right: Vec<f64>,
-}
+pub type HeelStrikes = PerLeg<Vec<f64>>;
 
 /// A whole capture (or ground truth).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,16 +142,16 @@ pub struct Capture {
     /// Ground truth only: heel strikes per leg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heel_strikes: Option<HeelStrikes>,
-    /// Free-form extra information (gait parameters, generator settings, warnings).
-    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
-    pub extras: serde_json::Value,
+    /// What the capture says about itself: gait parameters, warnings, input, generator and more.
+    #[serde(default, skip_serializing_if = "Extras::is_empty")]
+    pub extras: Extras,
 }
 
 /// A capture or truth file that cannot be read.
 #[derive(Debug, Error)]
 pub enum CaptureFileError {
     /// The file cannot be opened or read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The file.
         path: String,
@@ -167,7 +159,7 @@ pub enum CaptureFileError {
         source: std::io::Error,
     },
     /// The file is not valid JSON of the expected shape.
-    #[error("{path} is not a valid gaitcap capture file: {source}")]
+    #[error("{path} is not a valid gaitcap capture file")]
     Json {
         /// The file.
         path: String,
@@ -264,7 +256,7 @@ mod tests {
                 height: 48,
             },
             subject: Subject {
-                direction: 1,
+                direction: Direction::LeftToRight,
                 height_px: 40.0,
                 height_m: 1.75,
                 velocity_px_per_frame: 1.5,
@@ -275,7 +267,7 @@ mod tests {
                 ..Default::default()
             }],
             heel_strikes: None,
-            extras: serde_json::Value::Null,
+            extras: Extras::default(),
         }
     }
 
