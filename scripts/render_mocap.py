@@ -75,9 +75,11 @@ def parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("the committed set")
     g.add_argument("--all", action="store_true", help="render every sequence of the table into --set")
     g.add_argument("--check", action="store_true", help="draw a contact sheet of every sequence in --set")
-    g.add_argument("--list", action="store_true", help="print the table of sequences")
+    g.add_argument("--list", action="store_true", help="print the table of sequences (Markdown)")
     g.add_argument("--only", help="comma-separated sequence names (with --all or --check)")
     g.add_argument("--missing", action="store_true", help="with --all: only sequences not rendered yet")
+    g.add_argument("--truth-only", action="store_true",
+                   help="with --all: write truth, masks and meta.json again, keep the rendered frames")
     g.add_argument("--dry-run", action="store_true",
                    help="with --all: compute the truth and print how long each walker is in view; render nothing")
     g.add_argument("--set", type=Path, default=SET_DIR, help="folder of the set (default tests/data/realistic)")
@@ -170,14 +172,34 @@ def _selected(table: list[dict], only: str | None) -> list[dict]:
     unknown = [n for n in want if n not in names]
     if unknown:
         raise SystemExit(f"error: no sequence named {', '.join(unknown)} in the table")
-    return [s for s in table if s["name"] in want]
+    # In the order asked for (so the most needed sequences can be rendered first).
+    by_name = {s["name"]: s for s in table}
+    return [by_name[n] for n in want]
+
+
+def sequence_table(table: list[dict], set_dir: Path) -> str:
+    """The table of sequences in Markdown, with whether each is rendered in ``set_dir``."""
+    from mocap_render.sequence import merged
+
+    head = ["name", "half", "subject", "take", "clothing", "scene", "distractor", "size", "fps", "direction",
+            "frames", "rendered"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in table:
+        m = merged(s)
+        dist = m["distractor"]
+        if dist == "walker":
+            dist = f"second walker ({m['second']['take']}, {m['second'].get('clothing', 'jeans')})"
+        rendered = "yes" if (set_dir / m["name"] / "meta.json").is_file() else "not yet"
+        lines.append("| " + " | ".join([m["name"], m["half"], m["take"].split("_")[1], m["take"], m["clothing"],
+                                        m["scene"], dist, f"{m['width']}x{m['height']}", f"{m['fps']:g}",
+                                        m["direction"], str(m["frames"]), rendered]) + " |")
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     a = parser().parse_args(argv)
     if a.list:
-        for s in load_table(a.table):
-            print(f"{s['name']:<28} {s.get('half', '')}")
+        print(sequence_table(load_table(a.table), a.set))
         return 0
     if a.check:
         from mocap_render import check
@@ -199,7 +221,8 @@ def main(argv=None) -> int:
         t0 = time.time()
         for k, s in enumerate(todo, 1):
             print(f"[{k}/{len(todo)}] {s['name']}", flush=True)
-            meta = sequence.render(s, a.set / s["name"], log=lambda m: print(m, flush=True), dry_run=a.dry_run)
+            meta = sequence.render(s, a.set / s["name"], log=lambda m: print(m, flush=True), dry_run=a.dry_run,
+                                   truth_only=a.truth_only)
             if not a.dry_run:
                 print(f"  done in {meta['total_time_s']:.0f} s (render {meta['render_time_s']:.0f} s)", flush=True)
         print(f"rendered {len(todo)} sequences in {time.time() - t0:.0f} s")

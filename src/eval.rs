@@ -11,11 +11,14 @@ use serde::{Deserialize, Serialize};
 use crate::angles::wrap_deg;
 use crate::capture::{Capture, FrameRecord, LegJoints, LegRecord, Px};
 
-/// RMS and mean absolute error of one quantity.
+/// RMS, mean (signed: the bias) and mean absolute error of one quantity.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ErrorStats {
     /// Root mean square error.
     pub rms: f64,
+    /// Mean signed error, capture minus truth (the bias).
+    #[serde(default)]
+    pub bias: f64,
     /// Mean absolute error.
     pub mae: f64,
     /// Largest absolute error.
@@ -32,6 +35,7 @@ impl ErrorStats {
         let n = errors.len() as f64;
         Self {
             rms: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+            bias: errors.iter().sum::<f64>() / n,
             mae: errors.iter().map(|e| e.abs()).sum::<f64>() / n,
             max: errors.iter().fold(0.0, |m, e| m.max(e.abs())),
             n: errors.len(),
@@ -65,10 +69,24 @@ pub struct JointErrors {
     pub n: usize,
 }
 
+/// How the capture's leg labels are matched to the truth's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LegLabels {
+    /// One global swap of left and right is allowed when it scores better (`CONVENTIONS.md`); the synthetic
+    /// tests score this way.
+    #[default]
+    BestGlobalSwap,
+    /// The labels count: the legs are scored as the capture labels them, and a capture whose labels fit the
+    /// truth better swapped is reported as swapped (a failure). The realistic set scores this way.
+    AsLabelled,
+}
+
 /// The score of one capture.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
-    /// Whether left and right were swapped globally to score best.
+    /// With [`LegLabels::BestGlobalSwap`]: whether left and right were swapped globally to score best. With
+    /// [`LegLabels::AsLabelled`]: whether the capture's labels fit the truth better swapped (the capture got
+    /// the near and far legs the wrong way round); the errors are then those of the labels as captured.
     pub legs_swapped: bool,
     /// Angle errors, degrees.
     pub angles: AngleErrors,
@@ -115,8 +133,13 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
-/// Scores `capture` against `truth`.
+/// Scores `capture` against `truth`, allowing one global left/right swap ([`LegLabels::BestGlobalSwap`]).
 pub fn evaluate(capture: &Capture, truth: &Capture) -> Evaluation {
+    evaluate_with(capture, truth, LegLabels::BestGlobalSwap)
+}
+
+/// Scores `capture` against `truth`, matching the leg labels as `labels` says.
+pub fn evaluate_with(capture: &Capture, truth: &Capture, labels: LegLabels) -> Evaluation {
     let pairs: Vec<(&FrameRecord, &FrameRecord)> = capture
         .per_frame
         .iter()
@@ -142,7 +165,8 @@ pub fn evaluate(capture: &Capture, truth: &Capture) -> Evaluation {
             })
             .sum()
     };
-    let swap = total(true) < total(false);
+    let fits_swapped = total(true) < total(false);
+    let swap = fits_swapped && labels == LegLabels::BestGlobalSwap;
 
     let (mut hip, mut knee, mut ankle, mut pelvis, mut joints) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -170,7 +194,7 @@ pub fn evaluate(capture: &Capture, truth: &Capture) -> Evaluation {
     let ts = &truth.subject;
     let cs = &capture.subject;
     Evaluation {
-        legs_swapped: swap,
+        legs_swapped: fits_swapped,
         angles: AngleErrors {
             hip: ErrorStats::from_errors(&hip),
             knee: ErrorStats::from_errors(&knee),
@@ -322,5 +346,26 @@ mod tests {
         assert!((e.period_error_frames - 0.5).abs() < 1e-12);
         assert!((e.velocity_error_pct - 1.0).abs() < 1e-9);
         assert!(table("x", &e).contains("swapped"));
+    }
+
+    #[test]
+    fn labels_count_when_scored_as_labelled() {
+        let truth = capture(TRUTH_FORMAT, 10);
+        let mut cap = capture(CAPTURE_FORMAT, 10);
+        for f in &mut cap.per_frame {
+            std::mem::swap(&mut f.legs.left, &mut f.legs.right);
+        }
+        let e = evaluate_with(&cap, &truth, LegLabels::AsLabelled);
+        assert!(e.legs_swapped, "the swap is reported");
+        // Scored as labelled: the hip errors are those of the other leg's angles.
+        assert!(e.angles.hip.rms > 10.0, "{}", e.angles.hip.rms);
+        let ok = evaluate_with(&capture(CAPTURE_FORMAT, 10), &truth, LegLabels::AsLabelled);
+        assert!(!ok.legs_swapped && ok.angles.hip.rms < 1e-12);
+    }
+
+    #[test]
+    fn bias_is_the_signed_mean_error() {
+        let s = ErrorStats::from_errors(&[1.0, 3.0, -1.0]);
+        assert!((s.bias - 1.0).abs() < 1e-12 && (s.mae - 5.0 / 3.0).abs() < 1e-12);
     }
 }

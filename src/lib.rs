@@ -14,6 +14,7 @@ pub mod capture;
 pub mod cli;
 pub mod contour;
 pub mod eval;
+pub mod eval_set;
 pub mod events;
 pub mod export;
 pub mod global;

@@ -457,6 +457,19 @@ def _head_and_hands(mb: MeshBuilder, rest: Rest, H: float, slot: dict, outfit: O
     _ellipsoid(mb, centre, (fwd, lat, up), semi, {"Head": 1.0}, slot["skin"])
     _ellipsoid(mb, centre + 0.058 * H * fwd - 0.006 * H * up, (fwd, lat, up), (0.012 * H, 0.008 * H, 0.016 * H),
                {"Head": 1.0}, slot["skin"], n_lon=8, n_lat=6)
+    # A face a person detector recognises in profile: eyes, brows, mouth and ears.
+    for s in (-1.0, 1.0):
+        eye = centre + 0.049 * H * fwd + 0.012 * H * up + s * 0.021 * H * lat
+        _ellipsoid(mb, eye, (fwd, lat, up), (0.007 * H, 0.007 * H, 0.005 * H), {"Head": 1.0}, slot["eye_white"],
+                   n_lon=8, n_lat=5)
+        _ellipsoid(mb, eye + 0.006 * H * fwd, (fwd, lat, up), (0.003 * H, 0.004 * H, 0.004 * H), {"Head": 1.0},
+                   slot["eye_dark"], n_lon=6, n_lat=4)
+        _ellipsoid(mb, eye + 0.011 * H * up - 0.002 * H * fwd, (fwd, lat, up), (0.006 * H, 0.011 * H, 0.002 * H),
+                   {"Head": 1.0}, slot["hair"], n_lon=8, n_lat=4)
+        _ellipsoid(mb, centre - 0.004 * H * fwd + s * 0.048 * H * lat, (fwd, lat, up),
+                   (0.011 * H, 0.006 * H, 0.019 * H), {"Head": 1.0}, slot["skin"], n_lon=8, n_lat=5)
+    _ellipsoid(mb, centre + 0.052 * H * fwd - 0.033 * H * up, (fwd, lat, up), (0.006 * H, 0.016 * H, 0.004 * H),
+               {"Head": 1.0}, slot["lips"], n_lon=8, n_lat=4)
     # Hair: a slightly larger cap, down to the brow at the front and the nape at the back.
     hair_c = centre + 0.004 * H * up - 0.004 * H * fwd
     hair_semi = (semi[0] * 1.07, semi[1] * 1.08, semi[2] * 1.05)
@@ -616,7 +629,8 @@ def _hanging_garment(rest: Rest, H: float, floor_rest_z: float, hem_height: floa
 
 # --- the whole person ------------------------------------------------------------------------------------------
 
-SLOTS = ("skin", "hair", "shirt", "trousers", "shoe_upper", "shoe_sole", "socks", "garment")
+SLOTS = ("skin", "hair", "shirt", "trousers", "shoe_upper", "shoe_sole", "socks", "garment", "eye_white", "eye_dark",
+         "lips")
 
 
 def build_body(take: Take, outfit: Outfit, *, anthro: dict | None = None) -> Body:

@@ -161,5 +161,7 @@ def outfit_materials(outfit, name: str) -> list:
     spec = [("skin", "skin", outfit.skin), ("hair", "hair", outfit.hair), ("shirt", "cotton", outfit.shirt),
             ("trousers", trouser_kind.get(outfit.clothing, "denim"), outfit.trousers),
             ("shoe_upper", "leather", outfit.shoe_upper), ("shoe_sole", "rubber", outfit.shoe_sole),
-            ("socks", "cotton", outfit.socks), ("garment", garment_kind, outfit.garment)]
+            ("socks", "cotton", outfit.socks), ("garment", garment_kind, outfit.garment),
+            ("eye_white", "paint", (0.85, 0.84, 0.80)), ("eye_dark", "paint", (0.06, 0.04, 0.03)),
+            ("lips", "skin", tuple(c * f for c, f in zip(outfit.skin, (0.85, 0.62, 0.62))))]
     return [material(f"{name}_{slot}", kind, rgb, coords="rest") for slot, kind, rgb in spec]

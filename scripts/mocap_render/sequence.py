@@ -266,10 +266,12 @@ def _hide_outside(walker: truth.Walker, frames: int, fps: float, start: float):
     return first, last
 
 
-def render(spec_in: dict, out_dir: Path, *, log=print, dry_run: bool = False) -> dict:
+def render(spec_in: dict, out_dir: Path, *, log=print, dry_run: bool = False, truth_only: bool = False) -> dict:
     """Renders one sequence into ``out_dir``; returns its meta.json content.
 
-    With ``dry_run`` only the truth is computed and summarised (nothing is rendered or written).
+    With ``dry_run`` only the truth is computed and summarised (nothing is rendered or written). With
+    ``truth_only`` the truth, masks and meta.json are written again and the frames already in ``out_dir`` kept
+    (for a change that cannot alter the image, such as a new truth field).
 
     Raises
     ------
@@ -311,8 +313,13 @@ def render(spec_in: dict, out_dir: Path, *, log=print, dry_run: bool = False) ->
         if dry_run:
             return {"name": name, "truth": result}
         t_render = time.time()
-        _render_frames(spec, stage, frames, log=log)
-        render_s = time.time() - t_render
+        if truth_only:
+            old_meta = json.loads((out_dir / "meta.json").read_text())
+            shutil.copytree(out_dir / "frames", stage / "frames")
+            render_s = old_meta["render_time_s"]
+        else:
+            _render_frames(spec, stage, frames, log=log)
+            render_s = time.time() - t_render
         meta = _meta(spec, view, main_info, second_info, set_info, dis_info, result, render_s,
                      time.time() - t_start)
         (stage / "meta.json").write_text(json.dumps(meta, indent=1) + "\n")
@@ -350,7 +357,11 @@ def _write(spec, stage: Path, main, second, view, frames, fps, direction, *, log
             r2, _, _ = truth.frame_record(second, view, i)
             r2["visible"] = r2["visible"] and not second.body.objects[0].hide_render
             rec2.append(r2)
-    out = {}
+    out = {"near_leg": _near_leg(main, view, frames)}
+    want = "right" if direction == 1 else "left"
+    if out["near_leg"] != want:
+        raise SequenceError(f"{spec['name']}: the {out['near_leg']} leg is nearer the camera, but CONVENTIONS.md "
+                            f"wants the {want} leg near for direction {direction:+d}")
     for walker, recs, fname, depth in ((main, rec1, "truth.json", float(spec["depth"])),
                                        (second, rec2, "truth_walker2.json",
                                         float(spec["second"].get("depth", 1.5)))):
@@ -372,6 +383,18 @@ def _write(spec, stage: Path, main, second, view, frames, fps, direction, *, log
             f"{100 * doc['extras']['contact']['min_sole_height_m']:+.1f} cm")
     s.frame_set(0)
     return out
+
+
+def _near_leg(walker, view: View, frames: int) -> str:
+    """Which leg's hip joint is nearer the camera over the clip (CONVENTIONS.md: the right one left to right)."""
+    s = bpy.context.scene
+    depth = {"left": 0.0, "right": 0.0}
+    for i in range(0, frames, max(1, frames // 10)):
+        s.frame_set(i)
+        j = walker.joints_3d()
+        for side in depth:
+            depth[side] += float(view.project(j[side]["hip"])[1][0])
+    return min(depth, key=depth.get)
 
 
 def _rounded(x, digits: int = 4):

@@ -19,6 +19,7 @@
 //! it), `ground_y_px`, `seed`, and `distractor` when there is one.
 
 mod figure;
+pub mod motion;
 mod raster;
 mod rng;
 mod scene;
@@ -126,6 +127,10 @@ pub struct SynthConfig {
     pub seed: u64,
     /// Format of the written frames (used by [`write()`] only). Default PNG.
     pub format: FrameFormat,
+    /// A BVH take (CMU skeleton) whose sagittal angles, pelvic rotation, cadence and vertical oscillation
+    /// drive the walker instead of the normative curves (`--motion`); the clip is taken from the middle of the
+    /// take. Default none.
+    pub motion: Option<PathBuf>,
 }
 
 impl Default for SynthConfig {
@@ -141,6 +146,7 @@ impl Default for SynthConfig {
             trousers: Trousers::Normal,
             seed: 1,
             format: FrameFormat::Png,
+            motion: None,
         }
     }
 }
@@ -180,6 +186,12 @@ pub enum SynthError {
     /// The truth could not be serialised.
     #[error("cannot write truth.json: {0}")]
     Json(#[from] serde_json::Error),
+    /// The take given to drive the walker cannot be used.
+    #[error(transparent)]
+    Take(#[from] motion::MotionError),
+    /// The take cannot drive this sequence (too short).
+    #[error("{0}")]
+    Motion(String),
 }
 
 /// Largest frame side accepted (pixels).
@@ -256,10 +268,32 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let t0 = -2.0;
     // The pelvis path spans whole gait cycles, so its mean speed is the stride over the period however short
     // the sequence is.
-    let span = |p: &Person| p.period_frames * ((n as f64 + 4.0) / p.period_frames).ceil();
+    // A take has no cycles beyond its own: the path of a take-driven walker spans just the frames drawn.
+    let span = |p: &Person| {
+        if p.take.is_some() {
+            n as f64 + 4.0
+        } else {
+            p.period_frames * ((n as f64 + 4.0) / p.period_frames).ceil()
+        }
+    };
 
     let mut prng = Rng::stream(config.seed, STREAM_PERSON);
-    let person = Person::draw(&mut prng, config.fps, style);
+    let mut person = Person::draw(&mut prng, config.fps, style);
+    if let Some(path) = &config.motion {
+        let take = motion::TakeMotion::from_bvh(path)?;
+        // The pelvis path spans frames t0..t0 + span; the take must cover it, centred.
+        let needed_s = (n as f64 + 4.0) / config.fps;
+        if needed_s > take.duration_s() {
+            return Err(SynthError::Motion(format!(
+                "{}: the take walks for {:.2} s, but {n} frames at {} fps need {needed_s:.2} s of it",
+                path.display(),
+                take.duration_s(),
+                config.fps
+            )));
+        }
+        let start_s = 0.5 * (take.duration_s() - needed_s) - t0 / config.fps;
+        person.drive_with(take, start_s, config.fps);
+    }
     let trajectory = person.trajectory(t0, t0 + span(&person));
     let stride_h = trajectory.mean_speed() * person.period_frames;
 
@@ -404,6 +438,14 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
         },
         "contact": contact,
     });
+    if let Some(take) = &p.take {
+        extras["motion"] = serde_json::json!({
+            "take_start_s": take.start_s,
+            "take_fps": take.motion.fps,
+            "take_period_s": take.motion.period_s,
+            "take_stature_m": take.motion.stature_m,
+        });
+    }
     if let Some(d) = &distractor {
         extras["distractor"] = serde_json::json!({
             "height_px": d.place.scale,

@@ -226,6 +226,23 @@ pub(crate) struct Person {
     pub(crate) palette: Palette,
     #[serde(skip)]
     curves: Curves,
+    /// A real take driving the legs, the pelvis and the phase instead of the curves (`synth --motion`).
+    #[serde(skip)]
+    pub(crate) take: Option<std::sync::Arc<DrivenBy>>,
+}
+
+/// A take and the take time of output frame 0.
+#[derive(Clone, Debug)]
+pub(crate) struct DrivenBy {
+    pub(crate) motion: super::motion::TakeMotion,
+    pub(crate) start_s: f64,
+    pub(crate) fps: f64,
+}
+
+impl DrivenBy {
+    fn at(&self, t: f64) -> super::motion::TakeFrame {
+        self.motion.sample(self.start_s + t / self.fps)
+    }
 }
 
 /// Which clothes to draw the legs with.
@@ -401,9 +418,30 @@ impl Person {
             widths,
             palette,
             curves,
+            take: None,
         };
         p.ensure_toe_clearance();
         p
+    }
+
+    /// Makes a real take drive this person from take time `start_s` at output frame 0: its sagittal angles
+    /// and pelvic rotation replace the curves, its heel strikes set the phase and period, its root's second
+    /// harmonic the vertical oscillation, its legs the height; the drawn body, clothes and arms stay.
+    pub(crate) fn drive_with(&mut self, motion: super::motion::TakeMotion, start_s: f64, fps: f64) {
+        self.period_frames = motion.period_s * fps;
+        self.cadence_steps_per_min = 120.0 / motion.period_s;
+        self.phase0 = motion.phase(start_s);
+        self.warp = 0.0;
+        self.bob_amp = motion.bob_amp;
+        self.bob_low_phase = motion.bob_low_phase;
+        self.height_m = motion.stature_m;
+        self.swing_knee_boost_deg = [0.0; 2];
+        self.push_off_ankle_boost_deg = [0.0; 2];
+        self.take = Some(std::sync::Arc::new(DrivenBy {
+            motion,
+            start_s,
+            fps,
+        }));
     }
 
     /// Keeps the feet out of the floor when the changed curves would put them through it. Over a nominal cycle,
@@ -463,6 +501,10 @@ impl Person {
 
     /// Thigh, knee and clinical ankle angles (degrees) of `leg` at frame `t`.
     pub(crate) fn leg_angles(&self, leg: usize, t: f64, drift: bool) -> (f64, f64, f64) {
+        if let Some(take) = &self.take {
+            let f = take.at(t);
+            return (f.thigh_deg[leg], f.knee_deg[leg], f.ankle_deg[leg]);
+        }
         let f = self.leg_phase(leg, t);
         let w = f + self.warp * (std::f64::consts::TAU * f).sin() / std::f64::consts::TAU;
         let m = &self.legs[leg];
@@ -484,6 +526,9 @@ impl Person {
 
     /// Pelvic axial rotation (right hip forward positive), degrees, Eq. 2: A_p cos(wt + phi).
     pub(crate) fn pelvis_rotation_deg(&self, t: f64) -> f64 {
+        if let Some(take) = &self.take {
+            return take.at(t).pelvis_rotation_deg;
+        }
         self.pelvis_amp_deg
             * (std::f64::consts::TAU * (self.phase(t) - self.pelvis_peak_phase)).cos()
     }

@@ -5,15 +5,27 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::capture::Capture;
-use crate::eval::{evaluate, table, Evaluation};
+use crate::eval::{evaluate_with, table, Evaluation, LegLabels};
+use crate::eval_set::{self, Source};
 
 /// Arguments of `gaitcap eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// `CAPTURE.json TRUTH.json`, or folders: each folder (or each of its subfolders) holding a
     /// `capture.json` is scored against the `truth.json` beside it or in the capture's input folder
-    #[arg(required = true, num_args = 1..)]
+    #[arg(required_unless_present = "set", num_args = 1..)]
     pub paths: Vec<PathBuf>,
+    /// A set of rendered sequences (`tests/data/realistic`): capture every sequence (at the frame rate of its
+    /// `meta.json`, with the walker's height from its truth) and score it with the leg labels as captured
+    #[arg(long, value_name = "DIR", conflicts_with = "paths")]
+    pub set: Option<PathBuf>,
+    /// With `--set`: score this capture-format file of each sequence (e.g. `mediapipe.json`) instead of
+    /// capturing
+    #[arg(long, value_name = "FILE", requires = "set")]
+    pub peer: Option<String>,
+    /// Score captures as labelled: a left/right swap counts as an error (always so with `--set`)
+    #[arg(long)]
+    pub labels_count: bool,
     /// Print JSON instead of tables
     #[arg(long)]
     pub json: bool,
@@ -83,6 +95,14 @@ fn truth_for(capture: &Path) -> Result<Option<PathBuf>> {
 /// If a file cannot be read or is not a capture/truth file.
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(dir) = &args.set {
+        return run_set(dir, args);
+    }
+    let labels = if args.labels_count {
+        LegLabels::AsLabelled
+    } else {
+        LegLabels::BestGlobalSwap
+    };
     let mut results: Vec<(String, Evaluation)> = Vec::new();
     for (cap, truth) in pairs(&args.paths)? {
         let c = Capture::read(&cap)?;
@@ -93,7 +113,7 @@ pub fn run(args: &Args) -> Result<()> {
                 truth.display()
             );
         }
-        results.push((cap.display().to_string(), evaluate(&c, &t)));
+        results.push((cap.display().to_string(), evaluate_with(&c, &t, labels)));
     }
     if args.json {
         let v: Vec<_> = results
@@ -105,6 +125,27 @@ pub fn run(args: &Args) -> Result<()> {
         for (n, e) in &results {
             println!("{}", table(n, e));
         }
+    }
+    Ok(())
+}
+
+/// `gaitcap eval --set DIR`: every sequence of a rendered set, captured (or a peer's file) and scored.
+#[allow(clippy::print_stdout)]
+fn run_set(dir: &Path, args: &Args) -> Result<()> {
+    let source = match &args.peer {
+        Some(f) => Source::Peer(f.clone()),
+        None => Source::Capture(Box::default()),
+    };
+    let quiet = args.json;
+    let report = eval_set::score_set(dir, &source, &mut |name| {
+        if !quiet {
+            eprintln!("scoring {name}");
+        }
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", eval_set::table(&report));
     }
     Ok(())
 }

@@ -77,6 +77,10 @@ pub struct Args {
     /// Format of the frames (masks are always PNG)
     #[arg(long, value_enum, default_value_t = FormatArg::Png)]
     pub format: FormatArg,
+    /// A BVH take (CMU skeleton, e.g. `samples/mocap/cmu_35_01.bvh`) that drives the walker: its sagittal
+    /// angles, pelvic rotation, cadence and vertical oscillation instead of the normative curves
+    #[arg(long, value_name = "FILE.bvh")]
+    pub motion: Option<PathBuf>,
     /// Replace an output folder that already holds results
     #[arg(long)]
     pub force: bool,
@@ -121,6 +125,7 @@ pub fn config(args: &Args) -> Result<SynthConfig> {
             FormatArg::Png => FrameFormat::Png,
             FormatArg::Jpg => FrameFormat::Jpg,
         },
+        motion: args.motion.clone(),
     })
 }
 

@@ -1,0 +1,131 @@
+//! The realistic set (`tests/data/realistic`, issue 16): Blender renders of real CMU walks with their truth.
+//! Every sequence is captured and scored (leg labels as captured), and the test fails when a figure gets
+//! worse than the committed table `tests/data/realistic/scores.json` (the README's table is made from it):
+//! an angle's RMS or the size of its mean bias by more than 0.5 deg, the coverage drops, the gait period or
+//! velocity error grows by more than 0.5 frame / 0.5 %, the legs come out swapped, or a walker is lost. A
+//! sequence that gets better passes and is printed, so the table can be brought up to date
+//! (`scripts/realistic_scores.py`). Every sequence of the set must be in the table and the other way round.
+
+use std::path::PathBuf;
+
+use gaitcap::eval::{ErrorStats, Evaluation};
+use gaitcap::eval_set::{score_set, table, SequenceScore, SetReport, Source};
+
+/// How much worse than the committed figure an angle's RMS or absolute bias may get, degrees.
+const ANGLE_TOLERANCE_DEG: f64 = 0.5;
+/// How much larger the gait period error may get, frames.
+const PERIOD_TOLERANCE_FRAMES: f64 = 0.5;
+/// How much larger the velocity error may get, percent.
+const VELOCITY_TOLERANCE_PCT: f64 = 0.5;
+
+fn set_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/realistic")
+}
+
+fn committed() -> SetReport {
+    let path = set_dir().join("scores.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    serde_json::from_value(v["gaitcap"].clone()).unwrap()
+}
+
+fn worse_angles(
+    name: &str,
+    joint: &str,
+    now: &ErrorStats,
+    then: &ErrorStats,
+    out: &mut Vec<String>,
+) {
+    if now.rms > then.rms + ANGLE_TOLERANCE_DEG {
+        out.push(format!(
+            "{name}: {joint} RMS {:.2} deg, committed {:.2}",
+            now.rms, then.rms
+        ));
+    }
+    if now.bias.abs() > then.bias.abs() + ANGLE_TOLERANCE_DEG {
+        out.push(format!(
+            "{name}: {joint} bias {:+.2} deg, committed {:+.2}",
+            now.bias, then.bias
+        ));
+    }
+}
+
+fn compare(now: &SequenceScore, then: &SequenceScore, out: &mut Vec<String>) {
+    let name = &now.name;
+    match (&now.evaluation, &then.evaluation) {
+        (None, Some(_)) => out.push(format!(
+            "{name}: walker lost: {}",
+            now.error.as_deref().unwrap_or("")
+        )),
+        (Some(n), Some(t)) => compare_found(name, n, t, out),
+        _ => {}
+    }
+}
+
+fn compare_found(name: &str, n: &Evaluation, t: &Evaluation, out: &mut Vec<String>) {
+    worse_angles(name, "hip", &n.angles.hip, &t.angles.hip, out);
+    worse_angles(name, "knee", &n.angles.knee, &t.angles.knee, out);
+    worse_angles(name, "ankle", &n.angles.ankle, &t.angles.ankle, out);
+    if n.coverage + 1e-9 < t.coverage {
+        out.push(format!(
+            "{name}: coverage {:.3}, committed {:.3}",
+            n.coverage, t.coverage
+        ));
+    }
+    if n.legs_swapped && !t.legs_swapped {
+        out.push(format!("{name}: the legs are now swapped"));
+    }
+    if n.period_error_frames.abs() > t.period_error_frames.abs() + PERIOD_TOLERANCE_FRAMES {
+        out.push(format!(
+            "{name}: period error {:+.2} frames, committed {:+.2}",
+            n.period_error_frames, t.period_error_frames
+        ));
+    }
+    if n.velocity_error_pct > t.velocity_error_pct + VELOCITY_TOLERANCE_PCT {
+        out.push(format!(
+            "{name}: velocity error {:.2} %, committed {:.2}",
+            n.velocity_error_pct, t.velocity_error_pct
+        ));
+    }
+}
+
+#[test]
+fn the_capture_scores_no_worse_than_the_committed_table() {
+    let then = committed();
+    let now = score_set(&set_dir(), &Source::Capture(Box::default()), &mut |_| {}).unwrap();
+    println!("{}", table(&now));
+    let mut failures = Vec::new();
+    for s in &now.sequences {
+        match then.sequences.iter().find(|c| c.name == s.name) {
+            Some(c) => compare(s, c, &mut failures),
+            None => failures.push(format!(
+                "{}: not in scores.json (run scripts/realistic_scores.py)",
+                s.name
+            )),
+        }
+        if let (Some(n), Some(c)) = (
+            &s.evaluation,
+            then.sequences
+                .iter()
+                .find(|c| c.name == s.name)
+                .and_then(|c| c.evaluation.as_ref()),
+        ) {
+            if n.angles.knee.rms + ANGLE_TOLERANCE_DEG < c.angles.knee.rms
+                || n.angles.hip.rms + ANGLE_TOLERANCE_DEG < c.angles.hip.rms
+                || n.angles.ankle.rms + ANGLE_TOLERANCE_DEG < c.angles.ankle.rms
+            {
+                println!("{}: better than the committed table; update it", s.name);
+            }
+        }
+    }
+    for c in &then.sequences {
+        if !now.sequences.iter().any(|s| s.name == c.name) {
+            failures.push(format!("{}: in scores.json but not in the set", c.name));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "worse than tests/data/realistic/scores.json:\n{}",
+        failures.join("\n")
+    );
+}
