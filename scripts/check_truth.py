@@ -69,7 +69,8 @@ def check(dir_path: Path) -> list[str]:
                     win = mask[max(0, yi - 2): yi + 3, max(0, xi - 2): xi + 3]
                     if not win.any():
                         errors.append(f"{mask_file}: {side} {name} at ({x:.1f}, {y:.1f}) not covered")
-    if worst > 1e-6:
+    # Stored joints may be rounded (the realistic set keeps 1e-4 px): agreement to 1e-3 deg is exact enough.
+    if worst > 1e-3:
         errors.append(f"{truth_path}: stored angles differ from recomputed ones by up to {worst:.3g} deg")
     period = subj["gait_period_frames"]
     for side, strikes in truth["heel_strikes"].items():

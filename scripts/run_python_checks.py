@@ -49,9 +49,14 @@ SAMPLE = "samples/synth-plain"
 #: Placeholder in a check's command for the folder the sample was captured into.
 OUT = "{capture_out}"
 
+#: The rendered sequences of the realistic set (tests/data/realistic; issue 16).
+REALISTIC = sorted(str(p.parent.relative_to(ROOT)) for p in (ROOT / "tests" / "data" / "realistic").glob("*/truth.json"))
+
 CHECKS = [
     ("synthetic truth of the bundled samples",
      [PY, "scripts/check_truth.py", "samples/synth-plain", "samples/synth-clutter"]),
+    ("truth of the realistic set: angles recomputed from the joints, joints in view and on the masks, heel strikes",
+     [PY, "scripts/check_truth.py", *REALISTIC]),
     ("glTF-Validator: walk.gltf and walk.glb have 0 errors and 0 warnings (normative and rtl)",
      [NODE, "scripts/validate_gltf.js", f"{GOLDEN}/walk.gltf", f"{GOLDEN}/walk.glb", f"{RTL}/walk.gltf",
       f"{RTL}/walk.glb"]),

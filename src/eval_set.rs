@@ -154,7 +154,9 @@ pub fn discover(dir: &Path) -> Result<Vec<SetSequence>, SetError> {
     let mut out = Vec::new();
     for e in entries.filter_map(Result::ok) {
         let d = e.path();
-        if !(d.join("truth.json").is_file() && d.join("frames").is_dir()) {
+        // Hidden folders are a renderer's staging, not sequences.
+        let hidden = e.file_name().to_string_lossy().starts_with('.');
+        if hidden || !(d.join("truth.json").is_file() && d.join("frames").is_dir()) {
             continue;
         }
         let meta_path = d.join("meta.json");

@@ -370,7 +370,11 @@ def _write(spec, stage: Path, main, second, view, frames, fps, direction, *, log
         heights = truth.foot_heights(walker, fps, _start_of(walker, spec, fps), walker.take.duration_s)
         events = truth.gait_events(heights)
         doc = _truth_doc(recs, walker, view, events, fps, frames, depth, heights, {"take": walker.take.name})
-        (stage / fname).write_text(json.dumps(_rounded(doc)) + "\n")
+        # Per-frame records are already rounded where it keeps them exact (truth.py); the rest to 4 decimals.
+        per_frame = doc.pop("per_frame")
+        doc = _rounded(doc)
+        doc["per_frame"] = per_frame
+        (stage / fname).write_text(json.dumps(doc) + "\n")
         vis = [r["index"] for r in recs if r["visible"]]
         period = doc["subject"]["gait_period_frames"]
         span = (vis[-1] - vis[0] + 1) if vis else 0

@@ -34,6 +34,8 @@ from .take import TAKE_FPS
 EVENT_HEIGHT_M = 0.006
 #: A foot point is in swing when it is at least this high above its stance minimum (metres).
 SWING_HEIGHT_M = 0.04
+#: Decimals of the stored pixel coordinates.
+PX_DIGITS = 4
 #: Points per leg contour (hip to ankle), as in the synthetic walker's truth.
 CONTOUR_POINTS = 9
 SIDES = (("Left", "left"), ("Right", "right"))
@@ -115,7 +117,10 @@ def frame_record(walker: Walker, view, index: int) -> tuple[dict, np.ndarray | N
     legs = {}
     for side in ("left", "right"):
         px, _ = view.project(np.array([j3[side][k] for k in ("hip", "knee", "ankle", "heel", "toe")]))
-        joints = {k: px[i].tolist() for i, k in enumerate(("hip", "knee", "ankle", "heel", "toe"))}
+        # Joints to 1e-4 px (far below what is measured) and the angles from the rounded joints, so that the
+        # stored angles are exactly the CONVENTIONS formulas of the stored joints.
+        joints = {k: [round(float(v), PX_DIGITS) for v in px[i]]
+                  for i, k in enumerate(("hip", "knee", "ankle", "heel", "toe"))}
         hip, knee, ankle = leg_angles(joints, d)
         legs[side] = {"hip_deg": hip, "knee_deg": knee, "ankle_deg": ankle, "confidence": 1.0,
                       "joints_px": joints}
@@ -134,7 +139,8 @@ def frame_record(walker: Walker, view, index: int) -> tuple[dict, np.ndarray | N
         ok = (px[:, 0] >= 0) & (px[:, 0] <= view.width) & (px[:, 1] >= 0) & (px[:, 1] <= view.height)
         inside = inside and bool(ok.all())
         tri_px.append(px[tris])
-    record = {"index": index, "pelvis_px": pelvis[0].tolist(), "pelvis_rotation_deg": rot, "legs": legs,
+    record = {"index": index, "pelvis_px": [round(float(v), PX_DIGITS) for v in pelvis[0]],
+              "pelvis_rotation_deg": round(rot, PX_DIGITS), "legs": legs,
               "contours": _contours(walker, view), "visible": inside}
     return record, np.concatenate(tri_px), inside
 
@@ -162,8 +168,8 @@ def _contours(walker: Walker, view) -> dict:
             px, _ = view.project(world[rings[k]])
             # The outline points are the ring's extremes across the leg (forward-most and back-most in x).
             fx = d * px[:, 0]
-            front.append(px[int(np.argmax(fx))].tolist())
-            back.append(px[int(np.argmin(fx))].tolist())
+            front.append([round(float(v), PX_DIGITS) for v in px[int(np.argmax(fx))]])
+            back.append([round(float(v), PX_DIGITS) for v in px[int(np.argmin(fx))]])
         out[f"{side}_leg"] = {"front": front, "back": back}
     return out
 
