@@ -129,7 +129,8 @@ pub struct SynthConfig {
     pub format: FrameFormat,
     /// A BVH take (CMU skeleton) whose sagittal angles, pelvic rotation, cadence and vertical oscillation
     /// drive the walker instead of the normative curves (`--motion`); the clip is taken from the middle of the
-    /// take. Default none.
+    /// take. Default none (and then left out of the truth's `extras.generator`, as before it existed).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub motion: Option<PathBuf>,
 }
 
