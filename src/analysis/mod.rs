@@ -1,5 +1,6 @@
 //! Analysis of a capture: gait events (heel strikes and toe-offs) from its joint trajectories ([`events`]), and
-//! its score against ground truth ([`eval`]).
+//! its score against ground truth ([`eval`]), and the capture and score of a whole rendered set ([`eval_set`]).
 
 pub mod eval;
+pub mod eval_set;
 pub mod events;

@@ -3,9 +3,10 @@
 
 use glam::DVec2;
 
+use super::palette::Palette;
 use super::raster::{capsule, ellipse, Canvas, Rgb};
 use super::rng::{fractal_noise, value_noise};
-use super::walker::{LegPose, LegWidths, Palette, Person, Pose, LEFT, RIGHT};
+use super::walker::{LegPose, LegWidths, Person, Pose, LEFT, RIGHT};
 use crate::body::Direction;
 use crate::body::WINTER;
 

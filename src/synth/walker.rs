@@ -12,6 +12,8 @@
 use glam::DVec2;
 use serde::Serialize;
 
+use super::motion::DrivenBy;
+use super::palette::{draw_palette, Palette};
 use super::rng::Rng;
 use crate::body::angles::{foot_direction, segment_direction};
 use crate::body::Direction;
@@ -169,18 +171,6 @@ pub(crate) struct LegWidths {
     pub(crate) ankle: f64,
 }
 
-/// Clothing and skin colours (0-255 RGB).
-#[derive(Clone, Copy, Debug, Serialize)]
-pub(crate) struct Palette {
-    pub(crate) trousers: [f32; 3],
-    pub(crate) shirt: [f32; 3],
-    pub(crate) skin: [f32; 3],
-    pub(crate) hair: [f32; 3],
-    pub(crate) shoes: [f32; 3],
-    /// Whether the sleeves reach the wrist (otherwise the forearm is bare).
-    pub(crate) long_sleeves: bool,
-}
-
 /// The base curves (Winter's adult subject) with their centres.
 #[derive(Clone, Debug)]
 struct Curves {
@@ -227,6 +217,9 @@ pub(crate) struct Person {
     pub(crate) palette: Palette,
     #[serde(skip)]
     curves: Curves,
+    /// A real take driving the legs, the pelvis and the phase instead of the curves (`synth --motion`).
+    #[serde(skip)]
+    pub(crate) take: Option<std::sync::Arc<DrivenBy>>,
 }
 
 /// Which clothes to draw the legs with.
@@ -402,9 +395,30 @@ impl Person {
             widths,
             palette,
             curves,
+            take: None,
         };
         p.ensure_toe_clearance();
         p
+    }
+
+    /// Makes a real take drive this person from take time `start_s` at output frame 0: its sagittal angles
+    /// and pelvic rotation replace the curves, its heel strikes set the phase and period, its root's second
+    /// harmonic the vertical oscillation, its legs the height; the drawn body, clothes and arms stay.
+    pub(crate) fn drive_with(&mut self, motion: super::motion::TakeMotion, start_s: f64, fps: f64) {
+        self.period_frames = motion.period_s * fps;
+        self.cadence_steps_per_min = 120.0 / motion.period_s;
+        self.phase0 = motion.phase(start_s);
+        self.warp = 0.0;
+        self.bob_amp = motion.bob_amp;
+        self.bob_low_phase = motion.bob_low_phase;
+        self.height_m = motion.stature_m;
+        self.swing_knee_boost_deg = [0.0; 2];
+        self.push_off_ankle_boost_deg = [0.0; 2];
+        self.take = Some(std::sync::Arc::new(DrivenBy {
+            motion,
+            start_s,
+            fps,
+        }));
     }
 
     /// Keeps the feet out of the floor when the changed curves would put them through it. Over a nominal cycle,
@@ -464,6 +478,10 @@ impl Person {
 
     /// Thigh, knee and clinical ankle angles (degrees) of `leg` at frame `t`.
     pub(crate) fn leg_angles(&self, leg: usize, t: f64, drift: bool) -> (f64, f64, f64) {
+        if let Some(take) = &self.take {
+            let f = take.at(t);
+            return (f.thigh_deg[leg], f.knee_deg[leg], f.ankle_deg[leg]);
+        }
         let f = self.leg_phase(leg, t);
         let w = f + self.warp * (std::f64::consts::TAU * f).sin() / std::f64::consts::TAU;
         let m = &self.legs[leg];
@@ -485,6 +503,9 @@ impl Person {
 
     /// Pelvic axial rotation (right hip forward positive), degrees, Eq. 2: A_p cos(wt + phi).
     pub(crate) fn pelvis_rotation_deg(&self, t: f64) -> f64 {
+        if let Some(take) = &self.take {
+            return take.at(t).pelvis_rotation_deg;
+        }
         self.pelvis_amp_deg
             * (std::f64::consts::TAU * (self.phase(t) - self.pelvis_peak_phase)).cos()
     }
@@ -814,55 +835,6 @@ pub(crate) struct ContactStats {
     pub(crate) max_stance_slide_px: f64,
     pub(crate) max_support_ground_error_px: f64,
     pub(crate) max_below_ground_px: f64,
-}
-
-/// Everyday clothing colours (0-255 RGB): jeans, charcoal, khaki, black, brown, grey trousers; shirts in
-/// assorted mid tones; a range of skin tones.
-fn draw_palette(rng: &mut Rng) -> Palette {
-    const TROUSERS: [[f32; 3]; 6] = [
-        [48.0, 62.0, 98.0],
-        [62.0, 62.0, 68.0],
-        [118.0, 102.0, 74.0],
-        [36.0, 36.0, 42.0],
-        [88.0, 70.0, 54.0],
-        [96.0, 98.0, 104.0],
-    ];
-    const SHIRTS: [[f32; 3]; 7] = [
-        [168.0, 44.0, 42.0],
-        [44.0, 112.0, 66.0],
-        [60.0, 88.0, 150.0],
-        [196.0, 170.0, 90.0],
-        [120.0, 60.0, 120.0],
-        [210.0, 120.0, 60.0],
-        [90.0, 130.0, 140.0],
-    ];
-    const SKIN: [[f32; 3]; 5] = [
-        [236.0, 192.0, 160.0],
-        [222.0, 170.0, 136.0],
-        [196.0, 136.0, 100.0],
-        [150.0, 96.0, 64.0],
-        [104.0, 66.0, 44.0],
-    ];
-    const HAIR: [[f32; 3]; 4] = [
-        [30.0, 24.0, 20.0],
-        [84.0, 56.0, 32.0],
-        [150.0, 120.0, 70.0],
-        [110.0, 110.0, 110.0],
-    ];
-    const SHOES: [[f32; 3]; 3] = [[28.0, 28.0, 30.0], [70.0, 44.0, 30.0], [52.0, 52.0, 60.0]];
-    let pick = |rng: &mut Rng, set: &[[f32; 3]]| {
-        let c = set[rng.index(set.len())];
-        let j = rng.range(0.9, 1.1) as f32;
-        c.map(|v| (v * j).min(255.0))
-    };
-    Palette {
-        trousers: pick(rng, &TROUSERS),
-        shirt: pick(rng, &SHIRTS),
-        skin: pick(rng, &SKIN),
-        hair: pick(rng, &HAIR),
-        shoes: pick(rng, &SHOES),
-        long_sleeves: rng.chance(0.5),
-    }
 }
 
 #[cfg(test)]
