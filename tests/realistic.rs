@@ -8,8 +8,8 @@
 
 use std::path::PathBuf;
 
-use gaitcap::eval::{ErrorStats, Evaluation};
-use gaitcap::eval_set::{score_set, table, SequenceScore, SetReport, Source};
+use gaitcap::analysis::eval::{ErrorStats, Evaluation};
+use gaitcap::analysis::eval_set::{score_set, table, SequenceScore, SetReport, Source};
 
 /// How much worse than the committed figure an angle's RMS or absolute bias may get, degrees.
 const ANGLE_TOLERANCE_DEG: f64 = 0.5;
