@@ -23,7 +23,9 @@ fn the_truth_follows_the_take_and_a_capture_runs() {
     };
     let out = synth::render(&cfg).unwrap();
     let take = TakeMotion::from_bvh(&take_path()).unwrap();
-    let start = out.truth.extras.other["motion"]["take_start_s"].as_f64().unwrap();
+    let start = out.truth.extras.other["motion"]["take_start_s"]
+        .as_f64()
+        .unwrap();
     let mut worst = [0.0f64; 2];
     for f in &out.truth.per_frame {
         let s = take.sample(start + f.index as f64 / cfg.fps);
