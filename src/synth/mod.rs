@@ -287,19 +287,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
     let mut prng = Rng::stream(config.seed, STREAM_PERSON);
     let mut person = Person::draw(&mut prng, config.fps, style);
     if let Some(path) = &config.motion {
-        let take = motion::TakeMotion::from_bvh(path)?;
-        // The pelvis path spans frames t0..t0 + span; the take must cover it, centred.
-        let needed_s = (n as f64 + 4.0) / config.fps;
-        if needed_s > take.duration_s() {
-            return Err(SynthError::Motion(format!(
-                "{}: the take walks for {:.2} s, but {n} frames at {} fps need {needed_s:.2} s of it",
-                path.display(),
-                take.duration_s(),
-                config.fps
-            )));
-        }
-        let start_s = 0.5 * (take.duration_s() - needed_s) - t0 / config.fps;
-        person.drive_with(take, start_s, config.fps);
+        drive_from_take(&mut person, path, config, t0)?;
     }
     let trajectory = person.trajectory(t0, t0 + span(&person));
     let stride_h = trajectory.mean_speed() * person.period_frames;
@@ -416,6 +404,49 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             .take_while(|&t| t <= (n - 1) as f64)
             .collect()
     };
+    let extras = truth_extras(config, &walk, distractor.as_ref(), ground_y, stride_h);
+    let truth = Capture {
+        format: TRUTH_FORMAT.into(),
+        version: CAPTURE_VERSION,
+        source: Source {
+            frames: n,
+            fps: config.fps,
+            width: config.width,
+            height: config.height,
+        },
+        subject: Subject {
+            direction,
+            height_px: scale,
+            height_m: p.height_m,
+            velocity_px_per_frame: direction.sign() * speed_px,
+            gait_period_frames: p.period_frames,
+        },
+        per_frame,
+        heel_strikes: Some(HeelStrikes {
+            left: strikes(0.5),
+            right: strikes(0.0),
+        }),
+        extras: Extras::from_json(extras),
+    };
+    Ok(SynthOutput {
+        frames,
+        gray,
+        masks,
+        truth,
+    })
+}
+
+/// The person's whole ground truth as drawn (trajectory, widths, contact figures, the take and distractor
+/// when there are), kept in the truth file's extras.
+fn truth_extras(
+    config: &SynthConfig,
+    walk: &Walk,
+    distractor: Option<&Walk>,
+    ground_y: f64,
+    stride_h: f64,
+) -> serde_json::Value {
+    let (p, scale, n) = (&walk.person, walk.place.scale, config.frames);
+    let hf = f64::from(config.height);
     let contact = p.contact_stats(0.0, (n - 1) as f64, &walk.place);
     let (bob_amp, bob_low) = walk.place.trajectory.vertical_fit(|t| p.phase(t));
     let widths_px = |w: &walker::LegWidths| {
@@ -453,7 +484,7 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             "take_stature_m": take.motion.stature_m,
         });
     }
-    if let Some(d) = &distractor {
+    if let Some(d) = distractor {
         extras["distractor"] = serde_json::json!({
             "height_px": d.place.scale,
             "direction": d.place.direction,
@@ -461,35 +492,31 @@ pub fn render(config: &SynthConfig) -> Result<SynthOutput, SynthError> {
             "ground_y_px": d.place.ground_y,
         });
     }
-    let truth = Capture {
-        format: TRUTH_FORMAT.into(),
-        version: CAPTURE_VERSION,
-        source: Source {
-            frames: n,
-            fps: config.fps,
-            width: config.width,
-            height: config.height,
-        },
-        subject: Subject {
-            direction,
-            height_px: scale,
-            height_m: p.height_m,
-            velocity_px_per_frame: direction.sign() * speed_px,
-            gait_period_frames: p.period_frames,
-        },
-        per_frame,
-        heel_strikes: Some(HeelStrikes {
-            left: strikes(0.5),
-            right: strikes(0.0),
-        }),
-        extras: Extras::from_json(extras),
-    };
-    Ok(SynthOutput {
-        frames,
-        gray,
-        masks,
-        truth,
-    })
+    extras
+}
+
+/// Makes the take at `path` drive `person` (`synth --motion`), its middle under the frames drawn.
+fn drive_from_take(
+    person: &mut Person,
+    path: &std::path::Path,
+    config: &SynthConfig,
+    t0: f64,
+) -> Result<(), SynthError> {
+    let n = config.frames;
+    let take = motion::TakeMotion::from_bvh(path)?;
+    // The pelvis path spans frames t0..t0 + span; the take must cover it, centred.
+    let needed_s = (n as f64 + 4.0) / config.fps;
+    if needed_s > take.duration_s() {
+        return Err(SynthError::Motion(format!(
+            "{}: the take walks for {:.2} s, but {n} frames at {} fps need {needed_s:.2} s of it",
+            path.display(),
+            take.duration_s(),
+            config.fps
+        )));
+    }
+    let start_s = 0.5 * (take.duration_s() - needed_s) - t0 / config.fps;
+    person.drive_with(take, start_s, config.fps);
+    Ok(())
 }
 
 fn px(p: DVec2) -> [f64; 2] {
