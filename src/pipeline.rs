@@ -283,7 +283,7 @@ pub fn run(
         )
     };
     progress(Stage::Contours1);
-    let choice = choose_near_leg(&gait, &m, &evidence, tracking);
+    let choice = choose_near_leg(&gait, &m, &evidence, tracking, &cfg.contour.labelling);
     let tracked = choice.tracked;
     let first = contour::adapt(&input(&evidence, &tracked, &gait, cfg), &cfg.contour);
     // The paper's second pass: re-estimate the skeletal model from the contours, then adapt again.

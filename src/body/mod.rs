@@ -54,6 +54,12 @@ pub struct Proportions {
     pub calf_depth: f64,
     /// Sagittal depth just above the ankle, about 0.040 H (recalled adult value).
     pub ankle_depth: f64,
+    /// How far the hip joint centres lie behind the centre of the trunk's outline in a side view, in the
+    /// walking direction: 0.015 H. A walker's trunk leans forward of the hips (some 5 deg, plus the head
+    /// carried forward), so the trunk that global motion tracks is centred ahead of the hip joints. Measured
+    /// on the tuning half of the realistic set (mocap joint centres against the tracked pelvis): 1.0-3.0 %
+    /// H, median 1.8 % H; the synthetic walker's trunk is upright (0).
+    pub hip_behind_trunk: f64,
 }
 
 impl Default for Proportions {
@@ -81,6 +87,7 @@ pub const WINTER: Proportions = Proportions {
     knee_depth: 0.060,
     calf_depth: 0.068,
     ankle_depth: 0.040,
+    hip_behind_trunk: 0.015,
 };
 
 impl Proportions {

@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use self::greedy::{iterate, PointContext, SnakeWeights, Topology};
+use self::labelling::LabellingConfig;
 use self::reestimate::RefitConfig;
 use crate::body::angles::{segment_angle_deg, wrap_deg};
 use crate::body::body2d::{leg_outline, LegWidths};
@@ -55,6 +56,8 @@ pub struct ContourConfig {
     pub converged_fraction: f64,
     /// The re-estimation of the model from the first pass's contours.
     pub refit: RefitConfig,
+    /// Which leg is near: the floor order's settings.
+    pub labelling: LabellingConfig,
 }
 
 impl Default for ContourConfig {
@@ -70,6 +73,7 @@ impl Default for ContourConfig {
             max_iterations: 40,
             converged_fraction: 0.02,
             refit: RefitConfig::default(),
+            labelling: LabellingConfig::default(),
         }
     }
 }

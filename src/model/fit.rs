@@ -311,6 +311,9 @@ pub struct Model<'a> {
     pub widths: LegWidths,
     /// Hip joint separation in pixels.
     pub hip_separation_px: f64,
+    /// How far the hip joints sit behind the track's pelvis (the trunk's centre), pixels
+    /// ([`Proportions::hip_behind_trunk`]).
+    pub hip_behind_px: f64,
     /// Occlusion model.
     pub occlusion: &'a Occlusion,
     /// The track.
@@ -330,6 +333,7 @@ impl<'a> Model<'a> {
             geometry: LegGeometry::new(p, track.height_px),
             widths: LegWidths::prior(p, track.height_px),
             hip_separation_px: p.hip_joint_separation() * track.height_px,
+            hip_behind_px: p.hip_behind_trunk * track.height_px,
             occlusion,
             track,
         }
@@ -364,7 +368,7 @@ impl<'a> Model<'a> {
             * (2.0 * tau * (phase_r - VERTICAL_LOW_PHASE)).cos();
         let base = self.track.pelvis_px[k];
         let pelvis = DVec2::new(
-            base[0] + params.pelvis_offset_px[0],
+            base[0] + params.pelvis_offset_px[0] - dir.sign() * self.hip_behind_px,
             base[1] + params.pelvis_offset_px[1] + dy,
         );
         let (hip_l, hip_r) = hip_positions(pelvis, rotation, self.hip_separation_px, dir);

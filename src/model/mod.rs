@@ -123,19 +123,26 @@ pub struct GaitFit {
     pub labelling: Labelling,
 }
 
-/// The occlusion-order evidence that decided which leg is which.
+/// The floor-order and occlusion-order evidence that decided which leg is which
+/// (`contour::labelling::choose_near_leg`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Labelling {
     /// Edge evidence at the far leg's hidden points under the chosen labelling (low when right).
     pub hidden_evidence: f64,
     /// The same under the other labelling.
     pub swapped_hidden_evidence: f64,
+    /// How much lower the feet labelled near stand on the floor than the far ones under the chosen
+    /// labelling, fraction of the walker's height (positive when right).
+    pub floor_difference: f64,
+    /// Whether the floor order decided (else the occlusion order did).
+    pub by_floor: bool,
     /// Whether the choice swapped the rigid model's labelling.
     pub swapped_from_model: bool,
 }
 
 impl Labelling {
-    /// How clearly the evidence decided, in [0, 1]: the relative gap between the two hypotheses.
+    /// How clearly the occlusion evidence tells the labellings apart, in [0, 1]: the relative gap between
+    /// the two hypotheses (0 when it favours the other one, which the floor order may overrule).
     pub fn margin(&self) -> f64 {
         let hi = self.swapped_hidden_evidence.max(1e-9);
         ((hi - self.hidden_evidence) / hi).clamp(0.0, 1.0)
