@@ -98,6 +98,23 @@ impl PipelineConfig {
         {
             return Err(range(&format!("global.{name}"), value, reason));
         }
+        let l = &self.contour.labelling;
+        let [from, to] = l.flat_stance;
+        if !(0.0..to).contains(&from) || to > 1.0 {
+            return Err(range(
+                "contour.labelling.flat_stance",
+                from,
+                "it must be two phases 0 <= from < to <= 1",
+            ));
+        }
+        for (key, value) in [
+            ("contour.labelling.sole_search_depth", l.sole_search_depth),
+            ("contour.labelling.sole_edge_level", l.sole_edge_level),
+        ] {
+            if !(value.is_finite() && value > 0.0 && value <= 1.0) {
+                return Err(range(key, value, "it must be in (0, 1]"));
+            }
+        }
         Ok(())
     }
 }

@@ -210,3 +210,80 @@ fn sole_bottom(j: &LegJoints, ev: &FrameEvidence, depth: f64, level: f64) -> Opt
         .collect();
     median(&bottoms)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::PerLeg;
+    use crate::io::plane::Plane;
+    use crate::model::evidence::Rect;
+    use crate::model::fit::LegPose;
+
+    /// A leg whose foot spans x0..x0+20 with the ankle at row 60, at its own phase `phase`.
+    fn leg(x0: f64, phase: f64) -> LegPose {
+        LegPose {
+            hip_deg: 0.0,
+            knee_deg: 0.0,
+            ankle_deg: 0.0,
+            phase,
+            joints: LegJoints {
+                hip: [x0, 0.0],
+                knee: [x0, 30.0],
+                ankle: [x0, 60.0],
+                heel: [x0, 66.0],
+                toe: [x0 + 20.0, 66.0],
+            },
+        }
+    }
+
+    /// An evidence frame with a sole edge along `row` under x in `x0..x0+20`.
+    fn sole(x0: usize, row: usize) -> FrameEvidence {
+        let mut plane = Plane::filled(120, 100, 0.0f32);
+        for x in x0..x0 + 21 {
+            plane.row_mut(row)[x] = 1.0;
+            plane.row_mut(row - 1)[x] = 0.6;
+        }
+        FrameEvidence {
+            rect: Rect {
+                x0: 0,
+                y0: 0,
+                x1: 120,
+                y1: 100,
+            },
+            plane,
+            max: 1.0,
+        }
+    }
+
+    #[test]
+    fn the_feet_standing_lower_are_the_near_ones() {
+        // The left foot stands (flat stance) on row 72 in the first frames, the right one on row 68 later;
+        // the swinging foot in each frame is outside the flat-stance phases and is not measured.
+        let frames: Vec<RigidFrame> = (0..6)
+            .map(|k| {
+                let (l, r) = if k < 3 { (0.2, 0.7) } else { (0.7, 0.2) };
+                RigidFrame {
+                    index: k,
+                    pelvis_px: [50.0, 0.0],
+                    pelvis_rotation_deg: 0.0,
+                    legs: PerLeg::new(leg(20.0, l), leg(60.0, r)),
+                }
+            })
+            .collect();
+        let evidence: Vec<FrameEvidence> = (0..6)
+            .map(|k| if k < 3 { sole(20, 72) } else { sole(60, 68) })
+            .collect();
+        let cfg = LabellingConfig::default();
+        let (d, counts) = floor_order(&frames, &evidence, Leg::Left, 100.0, &cfg);
+        assert_eq!(counts, [3, 3]);
+        assert!((d - 4.0).abs() < 1e-9, "{d}");
+        let (d, _) = floor_order(&frames, &evidence, Leg::Right, 100.0, &cfg);
+        assert!((d + 4.0).abs() < 1e-9, "{d}");
+        // No sole edge at all: nothing measured, no order.
+        let blank: Vec<FrameEvidence> = (0..6).map(|_| sole(90, 99)).collect();
+        assert_eq!(
+            floor_order(&frames, &blank, Leg::Left, 100.0, &cfg),
+            (0.0, [0, 0])
+        );
+    }
+}
