@@ -246,6 +246,7 @@ pub fn run(
     let mut m = Model::new(
         &curves,
         &cfg.model.proportions,
+        &cfg.model.fit.motion,
         &gait.occlusion,
         &gait.track,
     );

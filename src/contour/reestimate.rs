@@ -13,7 +13,10 @@ use super::{ContourFrame, MeasuredLeg};
 use crate::body::angles::wrap_deg;
 use crate::body::Leg;
 use crate::body::PerLeg;
-use crate::model::fit::{coordinate_descent, FitConfig, GaitParams, Model, Param, RigidFrame};
+use crate::model::fit::{
+    clamp_period_and_swing, clamp_scales, coordinate_descent, FitConfig, FitSteps, GaitParams,
+    Model, Param, RigidFrame,
+};
 
 /// Edge support (mean normalised evidence under the contour) at which a measurement is fully trusted; below
 /// it, trust falls linearly to zero at [`SUPPORT_NONE`]. Measured on the synthetic walker: converged
@@ -45,8 +48,9 @@ fn sq(v: f64) -> f64 {
     v * v
 }
 
-/// Weighted squared angle error of the model posed with `p` against the measurements.
-fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
+/// Weighted squared angle error of the model posed with `p` against the measurements, the ankle's error
+/// weighted by `ankle_weight`.
+fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame], ankle_weight: f64) -> f64 {
     contours
         .iter()
         .enumerate()
@@ -61,7 +65,7 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame]) -> f64 {
                 let w = confidence(meas);
                 w * (sq(wrap_deg(m.hip_deg - meas.hip_deg))
                     + sq(wrap_deg(m.knee_deg - meas.knee_deg))
-                    + 0.5 * sq(wrap_deg(m.ankle_deg - meas.ankle_deg)))
+                    + ankle_weight * sq(wrap_deg(m.ankle_deg - meas.ankle_deg)))
             })
             .sum::<f64>()
         })
@@ -86,6 +90,25 @@ pub struct RefitConfig {
     pub offset_step_deg: f64,
     /// First step of the joint amplitude scales and the knee's swing scale (default 0.05).
     pub scale_step: f64,
+    /// Weight of the ankle's squared angle error against the hip's and knee's (default 0.5: the ankle is
+    /// measured from a short foot segment and is the least certain angle; sensible 0-1).
+    pub ankle_weight: f64,
+}
+
+impl RefitConfig {
+    /// The first steps as the rigid fit's step table (the parameters the re-estimation leaves alone, the
+    /// pelvis offset and the knee's timing, get no step).
+    pub fn steps(&self) -> FitSteps {
+        FitSteps {
+            heel_strike: self.heel_strike_step,
+            period: self.period_step,
+            pelvis: 0.0,
+            offset_deg: self.offset_step_deg,
+            scale: self.scale_step,
+            knee_shift: 0.0,
+            knee_swing: self.scale_step,
+        }
+    }
 }
 
 impl Default for RefitConfig {
@@ -97,6 +120,7 @@ impl Default for RefitConfig {
             period_step: 0.005,
             offset_step_deg: 2.0,
             scale_step: 0.05,
+            ankle_weight: 0.5,
         }
     }
 }
@@ -111,31 +135,24 @@ pub fn refit(
     (fit, cfg): (&FitConfig, &RefitConfig),
 ) -> GaitParams {
     let period = model.track.period_frames;
-    let [swing_lo, swing_hi] = fit.knee_swing_bounds;
-    let [period_lo, period_hi] = fit.period_bounds;
-    let [scale_lo, scale_hi] = cfg.scale_bounds;
-    let mut steps = [
-        (Param::HeelStrike, cfg.heel_strike_step * period),
-        (Param::Period, cfg.period_step * period),
-        (Param::HipOffset, cfg.offset_step_deg),
-        (Param::HipScale, cfg.scale_step),
-        (Param::KneeOffset, cfg.offset_step_deg),
-        (Param::KneeScale, cfg.scale_step),
-        (Param::AnkleOffset, cfg.offset_step_deg),
-        (Param::AnkleScale, cfg.scale_step),
-        (Param::KneeSwing, cfg.scale_step),
+    let params = [
+        Param::HeelStrike,
+        Param::Period,
+        Param::HipOffset,
+        Param::HipScale,
+        Param::KneeOffset,
+        Param::KneeScale,
+        Param::AnkleOffset,
+        Param::AnkleScale,
+        Param::KneeSwing,
     ];
+    let mut steps = cfg.steps().list(&params, period, model.track.height_px);
     let clamp = |q: &mut GaitParams| {
-        q.period_frames = q
-            .period_frames
-            .clamp(period_lo * period, period_hi * period);
-        for adj in [&mut q.hip, &mut q.knee, &mut q.ankle] {
-            adj.scale = adj.scale.clamp(scale_lo, scale_hi);
-        }
-        q.knee.swing_scale = q.knee.swing_scale.clamp(swing_lo, swing_hi);
+        clamp_period_and_swing(q, fit, period);
+        clamp_scales(q, cfg.scale_bounds);
     };
     coordinate_descent(start, &mut steps, cfg.rounds, clamp, |q| {
-        -misfit(model, q, contours)
+        -misfit(model, q, contours, cfg.ankle_weight)
     })
     .1
 }

@@ -53,7 +53,7 @@ pub use accumulate::{accumulate, downsample, energy, row_spans, Shifted, Span};
 pub use period::{step_period, step_period_masked, PeriodIssue, StepPeriod};
 pub use shape::{
     fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
-    Ellipse,
+    BodyBoxConfig, Ellipse, EllipseFitConfig, EllipsePrior, ShapeConfig, TemplateConfig,
 };
 pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
 
@@ -162,6 +162,8 @@ pub struct GlobalConfig {
     pub fit_dy: bool,
     /// Body proportions for the templates (default Winter's).
     pub proportions: Proportions,
+    /// The walker's shape in an accumulation: box, ellipses and template.
+    pub shape: ShapeConfig,
 }
 
 fn default_refine_extensions() -> usize {
@@ -197,6 +199,7 @@ impl Default for GlobalConfig {
             dy_amplitude: 0.013,
             fit_dy: true,
             proportions: WINTER,
+            shape: ShapeConfig::default(),
         }
     }
 }
@@ -538,7 +541,7 @@ pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
             reason: "they must be at least 1",
         });
     }
-    Ok(())
+    c.shape.check()
 }
 
 /// Per-frame x shifts `a + u (t − t_ref)` and y shifts, as accumulation items, with the frames' row spans
@@ -682,23 +685,35 @@ fn finish(
     let t_ref = walker.t_ref;
     let (a, u, b1) = (tracked.a, tracked.u, tracked.body);
     let x_at = |t: f64| tracked.x_at(t, t_ref);
-    let acc2 = remove_row_background(&scaled(
-        accumulate(
-            &shifted(frames, &tracked.spans, u, a, t_ref, 1.0, Some(&dy)),
-            w,
-            h,
+    let sc = &config.shape;
+    let acc2 = remove_row_background(
+        &scaled(
+            accumulate(
+                &shifted(frames, &tracked.spans, u, a, t_ref, 1.0, Some(&dy)),
+                w,
+                h,
+            ),
+            1.0 / n as f32,
         ),
-        1.0 / n as f32,
-    ));
-    let b2 = measure_body(&acc2, b1.centre_x).unwrap_or(b1);
+        sc.row_background_quantile,
+    );
+    let b2 = measure_body(&acc2, b1.centre_x, &sc.body).unwrap_or(b1);
     let body_box = BodyBox {
         top: b2.top,
         centre_x: b2.centre_x,
         ..b1
     };
     let height_px = body_box.height();
-    let head = fit_ellipse(&acc2, &shape::head_search(&body_box, p));
-    let torso = fit_ellipse(&acc2, &shape::torso_search(&body_box, p));
+    let head = fit_ellipse(
+        &acc2,
+        &shape::head_search(&body_box, p, &sc.head),
+        &sc.ellipse,
+    );
+    let torso = fit_ellipse(
+        &acc2,
+        &shape::torso_search(&body_box, p, &sc.torso),
+        &sc.ellipse,
+    );
 
     let hip_y = body_box.bottom - p.hip_height * height_px;
     let pelvis = |t: f64, dyt: f64| [body_box.centre_x + x_at(t), hip_y + dyt];

@@ -239,18 +239,22 @@ fn score(
     relative_strength: f64,
 ) -> Eval {
     let (config, factor, h) = (c.config, c.factor, c.size.1);
-    let acc = remove_row_background(&scaled(
-        accumulate(
-            &shifted(&c.down, &c.down_spans, u, 0.0, t_ref, factor as f64, None),
-            c.down[0].width(),
-            c.down[0].height(),
+    let shape = &config.shape;
+    let acc = remove_row_background(
+        &scaled(
+            accumulate(
+                &shifted(&c.down, &c.down_spans, u, 0.0, t_ref, factor as f64, None),
+                c.down[0].width(),
+                c.down[0].height(),
+            ),
+            1.0 / c.n as f32,
         ),
-        1.0 / c.n as f32,
-    ));
+        shape.row_background_quantile,
+    );
     let hint = (x0 + coarse_u * t_ref) / factor as f64;
-    let (ncc, height, centre_x) = match measure_body(&acc, hint) {
+    let (ncc, height, centre_x) = match measure_body(&acc, hint, &shape.body) {
         Some(b) => (
-            template_score(&acc, &b, &config.proportions),
+            template_score(&acc, &b, &config.proportions, &shape.template),
             b.height() * factor as f64,
             b.centre_x * factor as f64,
         ),

@@ -55,20 +55,24 @@ pub(super) fn track_walker(
     let walker = screened.walker();
     let (u_coarse, t_ref) = (walker.cand.velocity_px_per_frame, walker.t_ref);
     let spans: Vec<Vec<Span>> = frames.par_iter().map(row_spans).collect();
-    let acc1 = remove_row_background(&scaled(
-        accumulate(
-            &shifted(frames, &spans, u_coarse, 0.0, t_ref, 1.0, None),
-            w,
-            h,
+    let acc1 = remove_row_background(
+        &scaled(
+            accumulate(
+                &shifted(frames, &spans, u_coarse, 0.0, t_ref, 1.0, None),
+                w,
+                h,
+            ),
+            1.0 / n as f32,
         ),
-        1.0 / n as f32,
-    ));
-    let b1 = measure_body(&acc1, walker.centre_x).ok_or(GlobalError::NoWalker {
-        candidates: screened.evals.len(),
-        best_ncc: walker.cand.template_ncc,
-        best_velocity: u_coarse,
-        min_ncc: config.min_template_ncc,
-    })?;
+        config.shape.row_background_quantile,
+    );
+    let b1 =
+        measure_body(&acc1, walker.centre_x, &config.shape.body).ok_or(GlobalError::NoWalker {
+            candidates: screened.evals.len(),
+            best_ncc: walker.cand.template_ncc,
+            best_velocity: u_coarse,
+            min_ncc: config.min_template_ncc,
+        })?;
     let hh = b1.height();
     let (template, origin) = template(&acc1, &b1, config);
     let reach_x = ((config.track_reach * hh).ceil() as usize).max(3);

@@ -32,21 +32,84 @@ use crate::body::PerLeg;
 use crate::body::Proportions;
 use crate::capture::LegJoints;
 
-/// Amplitude of pelvic axial rotation, degrees (Eq. 2: "approximately 5 deg for normal gait").
-pub const PELVIS_AMPLITUDE_DEG: f64 = 5.0;
-/// Phase of the pelvic rotation peak (right hip most forward) after right heel strike, fraction of the
-/// cycle (first harmonic of the Schwartz 2008 mean curve, docs/method.md 1.4).
-pub const PELVIS_PEAK_PHASE: f64 = 0.08;
-/// Amplitude of the vertical oscillation, fraction of height (docs/method.md 1.4: 2.2 cm at 1.7 m).
-pub const VERTICAL_AMPLITUDE: f64 = 0.013;
-/// Phase of the body's lowest point after each heel strike, fraction of the cycle (docs/method.md 1.4: 2-5 %).
-pub const VERTICAL_LOW_PHASE: f64 = 0.04;
-
 pub use crate::body::Leg;
+
+/// The body's motion the rigid model imposes besides the legs' curves: the pelvic rotation (Eq. 2), the
+/// vertical oscillation (Eq. 3) and where in the cycle the knee's swing hump is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BodyMotion {
+    /// Amplitude of pelvic axial rotation, degrees (default 5, Eq. 2: "approximately 5 deg for normal
+    /// gait"; sensible 0-10).
+    pub pelvis_amplitude_deg: f64,
+    /// Phase of the pelvic rotation peak (right hip most forward) after right heel strike, fraction of the
+    /// cycle (default 0.08, the first harmonic of the Schwartz 2008 mean curve, docs/method.md 1.4;
+    /// sensible 0-0.15).
+    pub pelvis_peak_phase: f64,
+    /// Amplitude of the vertical oscillation, fraction of height (default 0.013, docs/method.md 1.4: 2.2 cm
+    /// at 1.7 m; sensible 0-0.03).
+    pub vertical_amplitude: f64,
+    /// Phase of the body's lowest point after each heel strike, fraction of the cycle (default 0.04,
+    /// docs/method.md 1.4: 2-5 %; sensible 0-0.1).
+    pub vertical_low_phase: f64,
+    /// Where the knee's swing hump is ([`SwingWindow::weight`]).
+    pub swing: SwingWindow,
+}
+
+impl Default for BodyMotion {
+    fn default() -> Self {
+        Self {
+            pelvis_amplitude_deg: 5.0,
+            pelvis_peak_phase: 0.08,
+            vertical_amplitude: 0.013,
+            vertical_low_phase: 0.04,
+            swing: SwingWindow::default(),
+        }
+    }
+}
+
+/// Where in the leg's cycle the knee's swing hump is: 0 through loading response and mid stance, rising
+/// over `rise_start .. rise_start + ramp`, 1 through swing, falling over `fall_start .. fall_start + ramp`
+/// as the knee extends for heel strike (a smoothstep at each end, so the knee curve stays smooth). The
+/// hump's rise above the curve minimum is small at both ends, so where exactly the ramps lie matters little.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SwingWindow {
+    /// Start of the rise, fraction of the cycle (default 0.4: the knee's late-stance minimum in the
+    /// Schwartz and Winter curves is at 40-45 %, toe-off at 59-62 %; sensible 0.3-0.5).
+    pub rise_start: f64,
+    /// Start of the fall, fraction of the cycle (default 0.9; sensible 0.8-0.95, at most `1 - ramp`).
+    pub fall_start: f64,
+    /// Length of each ramp, fraction of the cycle (default 0.1; sensible 0.05-0.15).
+    pub ramp: f64,
+}
+
+impl Default for SwingWindow {
+    fn default() -> Self {
+        Self {
+            rise_start: 0.4,
+            fall_start: 0.9,
+            ramp: 0.1,
+        }
+    }
+}
+
+impl SwingWindow {
+    /// The hump's weight at `phase` (any real; taken modulo 1), in [0, 1].
+    pub fn weight(&self, phase: f64) -> f64 {
+        let smooth = |x: f64| {
+            let x = x.clamp(0.0, 1.0);
+            x * x * (3.0 - 2.0 * x)
+        };
+        let q = phase.rem_euclid(1.0);
+        smooth((q - self.rise_start) / self.ramp)
+            * (1.0 - smooth((q - self.fall_start) / self.ramp))
+    }
+}
 
 /// Offset, amplitude scale and timing of one joint's curve: with `c(q)` the curve at `q = phase - shift`,
 /// `angle = mean + offset + scale (c(q) - mean) + scale (swing_scale - 1) w(q) (c(q) - min)`, where `w` is
-/// [`swing_weight`] and `min` the curve's lowest knot (the last term only for the knee).
+/// [`SwingWindow::weight`] and `min` the curve's lowest knot (the last term only for the knee).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointAdjust {
     /// Added to the curve, degrees.
@@ -77,20 +140,6 @@ impl Default for JointAdjust {
             swing_scale: 1.0,
         }
     }
-}
-
-/// Where in the leg's cycle the knee's swing hump is, in [0, 1]: 0 through loading response and mid
-/// stance, rising over 40-50 % (the knee's late-stance minimum in the Schwartz and Winter curves is at
-/// 40-45 %, toe-off at 59-62 %), 1 through swing, falling over 90-100 % as the knee extends for heel strike
-/// (a smoothstep at each end, so the knee curve stays smooth). The hump's rise above the curve minimum is
-/// small at both ends, so where exactly the ramps lie matters little.
-pub fn swing_weight(phase: f64) -> f64 {
-    let smooth = |x: f64| {
-        let x = x.clamp(0.0, 1.0);
-        x * x * (3.0 - 2.0 * x)
-    };
-    let q = phase.rem_euclid(1.0);
-    smooth((q - 0.4) / 0.1) * (1.0 - smooth((q - 0.9) / 0.1))
 }
 
 /// The parameters of the rigid model.
@@ -245,6 +294,13 @@ pub struct FitConfig {
     pub pelvis_offset_bound: f64,
     /// First step sizes of the coordinate descent (each step shrinks as the descent converges).
     pub steps: FitSteps,
+    /// Weight of the far leg's sole points in the score (default 0.5: the far foot is behind the near leg
+    /// for part of the cycle, and the occlusion model covers the outlines only; sensible 0-1).
+    pub far_sole_weight: f64,
+    /// Points per outline side of the far leg in the hidden-evidence diagnostic (default 16; at least 2).
+    pub hidden_points: usize,
+    /// The pelvis and body motion the model imposes.
+    pub motion: BodyMotion,
 }
 
 /// First step sizes of the rigid fit's coordinate descent over [`GaitParams`].
@@ -265,6 +321,30 @@ pub struct FitSteps {
     pub knee_shift: f64,
     /// The knee's swing scale (default 0.1).
     pub knee_swing: f64,
+}
+
+impl FitSteps {
+    /// The first step of `param` for a track of gait period `period` frames and a walker `height_px` tall
+    /// (the rigid fit's and the re-estimation's one scaling of the steps).
+    pub fn first(&self, param: Param, period: f64, height_px: f64) -> f64 {
+        match param {
+            Param::HeelStrike => self.heel_strike * period,
+            Param::Period => self.period * period,
+            Param::PelvisX | Param::PelvisY => self.pelvis * height_px,
+            Param::HipOffset | Param::KneeOffset | Param::AnkleOffset => self.offset_deg,
+            Param::HipScale | Param::KneeScale | Param::AnkleScale => self.scale,
+            Param::KneeShift => self.knee_shift,
+            Param::KneeSwing => self.knee_swing,
+        }
+    }
+
+    /// `params` with their first steps ([`Self::first`]), for [`coordinate_descent`].
+    pub fn list(&self, params: &[Param], period: f64, height_px: f64) -> Vec<(Param, f64)> {
+        params
+            .iter()
+            .map(|&p| (p, self.first(p, period, height_px)))
+            .collect()
+    }
 }
 
 impl Default for FitSteps {
@@ -297,6 +377,9 @@ impl Default for FitConfig {
             period_bounds: [0.85, 1.15],
             pelvis_offset_bound: 0.1,
             steps: FitSteps::default(),
+            far_sole_weight: 0.5,
+            hidden_points: 16,
+            motion: BodyMotion::default(),
         }
     }
 }
@@ -315,13 +398,16 @@ pub struct Model<'a> {
     pub occlusion: &'a Occlusion,
     /// The track.
     pub track: &'a Track,
+    /// The pelvis and body motion imposed.
+    pub motion: BodyMotion,
 }
 
 impl<'a> Model<'a> {
-    /// A model for `track` with the anthropometric prior widths.
+    /// A model for `track` with the anthropometric prior widths and the body motion `motion`.
     pub fn new(
         curves: &'a NormativeCurves,
         p: &Proportions,
+        motion: &BodyMotion,
         occlusion: &'a Occlusion,
         track: &'a Track,
     ) -> Self {
@@ -332,6 +418,7 @@ impl<'a> Model<'a> {
             hip_separation_px: p.hip_joint_separation() * track.height_px,
             occlusion,
             track,
+            motion: *motion,
         }
     }
 
@@ -347,7 +434,7 @@ impl<'a> Model<'a> {
         let swing = if adj.swing_scale == 1.0 {
             0.0
         } else {
-            (adj.swing_scale - 1.0) * swing_weight(q) * (c - curve.min())
+            (adj.swing_scale - 1.0) * self.motion.swing.weight(q) * (c - curve.min())
         };
         mean + adj.offset_deg + adj.scale * (c - mean + swing)
     }
@@ -358,10 +445,11 @@ impl<'a> Model<'a> {
         let dir = self.track.direction;
         let phase_r = ((t - params.right_heel_strike) / params.period_frames).rem_euclid(1.0);
         let tau = std::f64::consts::TAU;
-        let rotation = PELVIS_AMPLITUDE_DEG * (tau * (phase_r - PELVIS_PEAK_PHASE)).cos();
-        let dy = VERTICAL_AMPLITUDE
+        let m = &self.motion;
+        let rotation = m.pelvis_amplitude_deg * (tau * (phase_r - m.pelvis_peak_phase)).cos();
+        let dy = m.vertical_amplitude
             * self.track.height_px
-            * (2.0 * tau * (phase_r - VERTICAL_LOW_PHASE)).cos();
+            * (2.0 * tau * (phase_r - m.vertical_low_phase)).cos();
         let base = self.track.pelvis_px[k];
         let pelvis = DVec2::new(
             base[0] + params.pelvis_offset_px[0],
@@ -485,7 +573,7 @@ impl<'a> Model<'a> {
             }
             let heel = DVec2::from_array(pose.joints.heel);
             let toe = DVec2::from_array(pose.joints.toe);
-            let vis = if far { 0.5 } else { 1.0 };
+            let vis = if far { cfg.far_sole_weight } else { 1.0 };
             for i in 0..cfg.sole_points {
                 let u = i as f64 / (cfg.sole_points - 1) as f64;
                 s += vis * f64::from(ev.sample(heel + (toe - heel) * u));
@@ -499,9 +587,14 @@ impl<'a> Model<'a> {
 impl Model<'_> {
     /// Mean evidence at the far leg's outline points, each weighted by how hidden the occlusion model says it
     /// is (1 - visibility).
-    pub fn hidden_evidence(&self, params: &GaitParams, evidence: &[FrameEvidence]) -> f64 {
+    pub fn hidden_evidence(
+        &self,
+        params: &GaitParams,
+        evidence: &[FrameEvidence],
+        cfg: &FitConfig,
+    ) -> f64 {
         let near = self.near_leg();
-        let n = 16;
+        let n = cfg.hidden_points;
         let (mut s, mut w) = (0.0, 0.0);
         for (k, ev) in evidence.iter().enumerate().take(self.track.frames.len()) {
             let f = self.pose(params, k);
@@ -549,10 +642,25 @@ pub struct RigidFit {
     pub alternative_hidden_evidence: f64,
 }
 
-fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
-    let [lo, hi] = cfg.scale_bounds;
+/// Brings the joints' amplitude scales within `[lo, hi]`.
+pub fn clamp_scales(p: &mut GaitParams, [lo, hi]: [f64; 2]) {
     for adj in [&mut p.hip, &mut p.knee, &mut p.ankle] {
         adj.scale = adj.scale.clamp(lo, hi);
+    }
+}
+
+/// Brings the gait period within [`FitConfig::period_bounds`] of the track's `period` and the knee's swing
+/// scale within [`FitConfig::knee_swing_bounds`]: the bounds the rigid fit and the re-estimation share.
+pub fn clamp_period_and_swing(p: &mut GaitParams, cfg: &FitConfig, period: f64) {
+    let [lo, hi] = cfg.knee_swing_bounds;
+    p.knee.swing_scale = p.knee.swing_scale.clamp(lo, hi);
+    let [lo, hi] = cfg.period_bounds;
+    p.period_frames = p.period_frames.clamp(lo * period, hi * period);
+}
+
+fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
+    clamp_scales(p, cfg.scale_bounds);
+    for adj in [&mut p.hip, &mut p.knee, &mut p.ankle] {
         adj.offset_deg = adj
             .offset_deg
             .clamp(-cfg.offset_bound_deg, cfg.offset_bound_deg);
@@ -561,11 +669,7 @@ fn clamp_params(p: &mut GaitParams, cfg: &FitConfig, track: &Track) {
         .knee
         .shift
         .clamp(-cfg.knee_shift_bound, cfg.knee_shift_bound);
-    let [lo, hi] = cfg.knee_swing_bounds;
-    p.knee.swing_scale = p.knee.swing_scale.clamp(lo, hi);
-    let t = track.period_frames;
-    let [lo, hi] = cfg.period_bounds;
-    p.period_frames = p.period_frames.clamp(lo * t, hi * t);
+    clamp_period_and_swing(p, cfg, track.period_frames);
     let bound = cfg.pelvis_offset_bound * track.height_px;
     for o in &mut p.pelvis_offset_px {
         *o = o.clamp(-bound, bound);
@@ -616,8 +720,8 @@ pub fn fit(model: &Model<'_>, evidence: &[FrameEvidence], cfg: &FitConfig) -> Ri
     // (`contour::track::hidden_evidence`), with measured leg widths. The fit's own occlusion evidence is
     // recorded for diagnostics.
     let (ha, hb) = (
-        model.hidden_evidence(&a.1, evidence),
-        model.hidden_evidence(&b.1, evidence),
+        model.hidden_evidence(&a.1, evidence, cfg),
+        model.hidden_evidence(&b.1, evidence, cfg),
     );
     let a_first = a.0 >= b.0;
     let (winner, other, hidden, other_hidden) = if a_first {
@@ -692,26 +796,26 @@ pub fn refine(
     let track = model.track;
     let period = track.period_frames;
     let h = track.height_px;
-    let st = &cfg.steps;
-    let mut steps = vec![
-        (Param::HeelStrike, st.heel_strike * period),
-        (Param::Period, st.period * period),
-        (Param::PelvisX, st.pelvis * h),
-        (Param::PelvisY, st.pelvis * h),
-        (Param::HipOffset, st.offset_deg),
-        (Param::HipScale, st.scale),
-        (Param::KneeOffset, st.offset_deg),
-        (Param::KneeScale, st.scale),
-        (Param::AnkleOffset, st.offset_deg),
-        (Param::AnkleScale, st.scale),
+    let mut params = vec![
+        Param::HeelStrike,
+        Param::Period,
+        Param::PelvisX,
+        Param::PelvisY,
+        Param::HipOffset,
+        Param::HipScale,
+        Param::KneeOffset,
+        Param::KneeScale,
+        Param::AnkleOffset,
+        Param::AnkleScale,
     ];
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
-        steps.push((Param::KneeShift, st.knee_shift));
+        params.push(Param::KneeShift);
     }
     if cfg.knee_swing {
-        steps.push((Param::KneeSwing, st.knee_swing));
+        params.push(Param::KneeSwing);
     }
+    let mut steps = cfg.steps.list(&params, period, h);
     coordinate_descent(
         start,
         &mut steps,

@@ -80,7 +80,13 @@ fn with_model(test: impl FnOnce(&Model<'_>)) {
     let curves = NormativeCurves::embedded();
     let occlusion = Occlusion::build(&curves, &WINTER, &OcclusionConfig::default());
     let track = track();
-    test(&Model::new(&curves, &WINTER, &occlusion, &track));
+    test(&Model::new(
+        &curves,
+        &WINTER,
+        &BodyMotion::default(),
+        &occlusion,
+        &track,
+    ));
 }
 
 #[test]
@@ -144,8 +150,9 @@ fn swing_scale_changes_the_knee_in_swing_only() {
                 if pa.phase < 0.4 {
                     assert_eq!(d, 0.0, "stance at phase {}", pa.phase);
                 }
-                let expected =
-                    0.3 * swing_weight(pa.phase) * (curve.sample(pa.phase) - curve.min());
+                let expected = 0.3
+                    * SwingWindow::default().weight(pa.phase)
+                    * (curve.sample(pa.phase) - curve.min());
                 assert!((d - expected).abs() < 1e-9, "phase {}", pa.phase);
                 assert!(d >= -1e-9);
                 peak_gain = peak_gain.max(d);
@@ -193,18 +200,19 @@ fn refine_recovers_the_knee_swing_hump_only_when_asked() {
 
 #[test]
 fn swing_weight_is_zero_in_stance_one_in_swing_and_smooth() {
-    assert_eq!(swing_weight(0.0), 0.0);
-    assert_eq!(swing_weight(0.2), 0.0);
-    assert_eq!(swing_weight(0.4), 0.0);
-    assert_eq!(swing_weight(0.5), 1.0);
-    assert_eq!(swing_weight(0.75), 1.0);
-    assert_eq!(swing_weight(0.9), 1.0);
-    assert_eq!(swing_weight(1.0), 0.0);
-    assert_eq!(swing_weight(1.75), 1.0);
+    assert_eq!(SwingWindow::default().weight(0.0), 0.0);
+    assert_eq!(SwingWindow::default().weight(0.2), 0.0);
+    assert_eq!(SwingWindow::default().weight(0.4), 0.0);
+    assert_eq!(SwingWindow::default().weight(0.5), 1.0);
+    assert_eq!(SwingWindow::default().weight(0.75), 1.0);
+    assert_eq!(SwingWindow::default().weight(0.9), 1.0);
+    assert_eq!(SwingWindow::default().weight(1.0), 0.0);
+    assert_eq!(SwingWindow::default().weight(1.75), 1.0);
     for i in 0..1000 {
         let q = f64::from(i) / 1000.0;
         assert!(
-            (swing_weight(q + 0.001) - swing_weight(q)).abs() < 0.016,
+            (SwingWindow::default().weight(q + 0.001) - SwingWindow::default().weight(q)).abs()
+                < 0.016,
             "{q}"
         );
     }

@@ -405,7 +405,13 @@ pub fn estimate_with_evidence(
             &apart
         }
     };
-    let mut model = Model::new(&curves, &cfg.proportions, &occlusion, &track);
+    let mut model = Model::new(
+        &curves,
+        &cfg.proportions,
+        &cfg.fit.motion,
+        &occlusion,
+        &track,
+    );
     // Leg widths from the unsmoothed edges (cropped while the first fit runs), then a refinement with the
     // measured widths. The first fit only places the Hough bands (the segment axes), so it leaves the knee's
     // timing alone: fitted there with the bare-leg prior widths it moved the bands on wide trousers and made
@@ -439,7 +445,13 @@ pub fn estimate_with_evidence(
     let near_leg = model.near_leg();
     // Pose the fitted model on every frame of `wide` and keep those where the body is in view: every joint
     // of both legs, the head and the arms' reach inside the image.
-    let mut wide_model = Model::new(&curves, &cfg.proportions, &occlusion, &wide);
+    let mut wide_model = Model::new(
+        &curves,
+        &cfg.proportions,
+        &cfg.fit.motion,
+        &occlusion,
+        &wide,
+    );
     wide_model.widths = widths;
     let posed: Vec<RigidFrame> = (0..wide.frames.len())
         .map(|k| wide_model.pose(&params, k))
