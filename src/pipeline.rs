@@ -110,6 +110,10 @@ impl PipelineConfig {
         for (key, value) in [
             ("contour.labelling.sole_search_depth", l.sole_search_depth),
             ("contour.labelling.sole_edge_level", l.sole_edge_level),
+            (
+                "contour.labelling.expected_floor_difference",
+                l.expected_floor_difference,
+            ),
         ] {
             if !(value.is_finite() && value > 0.0 && value <= 1.0) {
                 return Err(range(key, value, "it must be in (0, 1]"));

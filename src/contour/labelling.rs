@@ -46,6 +46,10 @@ pub struct LabellingConfig {
     /// The floor order decides only when the two labellings' floor lines differ by at least this, fraction
     /// of the walker's height (default 0.005: a third of the expected 1-2 %).
     pub min_floor_difference: f64,
+    /// The floor difference expected between near and far feet, fraction of the walker's height (default
+    /// 0.015: the middle of the 1-2 % of a camera at hip height 4 m away); a measured difference this large
+    /// counts as confidence 1 against the occlusion order's relative gap (0..1).
+    pub expected_floor_difference: f64,
     /// The floor order decides only for a walker at least this tall in pixels (default 200: 1.5 % of the
     /// height must be 3 px or more, beyond the 2 px dilation of the moving-edge mask and the blur; at 320x240
     /// the walker is about 120 px and the floor order measured the wrong way round).
@@ -59,6 +63,7 @@ impl Default for LabellingConfig {
             sole_search_depth: 0.12,
             sole_edge_level: 0.25,
             min_floor_difference: 0.005,
+            expected_floor_difference: 0.015,
             min_height_px: 200.0,
         }
     }
@@ -115,7 +120,13 @@ where
     // Each labelling measured on its own tracked feet; half the difference is how much lower the feet
     // labelled near stand under the model's labelling than under the swapped one.
     let floor_model = 0.5 * (floor(&tracked) - floor(&tracked_swapped));
-    let by_floor = h >= cfg.min_height_px && floor_model.abs() >= cfg.min_floor_difference * h;
+    // Each order's confidence: the floor difference against the expected one, the occlusion evidence's
+    // relative gap; the floor order decides only where it is the more confident of the two.
+    let floor_confidence = floor_model.abs() / (cfg.expected_floor_difference * h);
+    let occlusion_margin = (h_model - h_swapped).abs() / h_model.max(h_swapped).max(1e-9);
+    let by_floor = h >= cfg.min_height_px
+        && floor_model.abs() >= cfg.min_floor_difference * h
+        && floor_confidence > occlusion_margin;
     let swap = if by_floor {
         floor_model < 0.0
     } else {
