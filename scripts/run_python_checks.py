@@ -17,9 +17,10 @@ written by ``tests/reference_joints.rs``:
 - the Blender add-on ``blender/gaitcap_blender`` registered headless and run on captures made for it
   (``scripts/blender_addon_check.py``),
 - Blender's FBX exporter through ``blender/gaitcap_blender/gltf_to_fbx.py``, checked by ``scripts/fbx_check.py``
-  (Blender re-import and assimp, within 1 mm of the glTF at every frame) on the golden exports, on the same
-  capture re-exported at 29.97 fps from frame 3, and on it retargeted onto the UE5 sample rig; and the
-  converter's errors on bad inputs (``scripts/fbx_converter_errors.py``),
+  (Blender re-import and assimp, within 1 mm of the glTF at every frame) on the golden exports, and on the
+  FBX the binary writes itself (``--format fbx``, ``retarget -o X.fbx``) of the same capture re-exported at
+  29.97 fps from frame 3 and of it retargeted onto the UE5 sample rig; and the converter's errors on bad
+  inputs (``scripts/fbx_converter_errors.py``),
 - and each of them run on deliberately broken copies, where it must fail (``scripts/self_test_checks.py``).
 
 The capture checks run ``gaitcap capture`` on ``samples/synth-plain`` once, into a temporary folder (the binary
@@ -29,7 +30,7 @@ is ``$GAITCAP_BIN``, else the newer of ``target/{debug,release}/gaitcap``, else 
   request, every image decodes, every SVG plot renders; its full-page screenshot must not be blank (Pillow),
 - ``scripts/blender_check.py`` on the BVH, GLB and USD exports: Blender's reprojection of every joint on every
   frame within 1 px of the capture, with a stick-figure render over every 10th source frame,
-- ``scripts/fbx_check.py`` on the FBX converted from its GLB.
+- ``scripts/fbx_check.py`` on the FBX the binary wrote beside its GLB (``--format ...,fbx``).
 
 Usage: ``run_python_checks.py [--only TEXT] [--list]``; ``--only`` runs the checks whose name contains TEXT.
 The Node checks need ``node`` on PATH (or ``GAITCAP_NODE``) and ``scripts/node_modules`` (``npm ci --prefix
@@ -93,8 +94,9 @@ CHECKS = [
       "--frames", SAMPLE, "-o", f"{OUT}/blender_check_{ext}", "--every", "10"])
     for ext in ("bvh", "glb", "usda")
 ] + [
-    ("FBX (Blender's exporter) of walk.glb captured from samples/synth-plain: Blender re-import and assimp within 1 mm",
-     [PY, "scripts/fbx_check.py", "--gltf", f"{OUT}/walk.glb", "--input-forward", "+x"]),
+    ("FBX written by gaitcap capture --format fbx on samples/synth-plain: Blender re-import and assimp within 1 mm "
+     "of its walk.glb",
+     [PY, "scripts/fbx_check.py", "--gltf", f"{OUT}/walk.glb", "--fbx", f"{OUT}/walk.fbx", "--input-forward", "+x"]),
     ("FBX of the golden walk.glb (normative): Blender re-import and assimp within 1 mm, glTF on the reference joints",
      [PY, "scripts/fbx_check.py", "--gltf", f"{GOLDEN}/walk.glb", "--input-forward", "+x",
       "--reference", "tests/golden/reference/joints.json"]),
@@ -132,7 +134,8 @@ def capture_out():
     if _capture_out is None:
         tmp = Path(tempfile.mkdtemp(prefix="gaitcap_checks_"))
         atexit.register(shutil.rmtree, tmp, ignore_errors=True)
-        cmd = gaitcap_command() + ["capture", SAMPLE, "-o", str(tmp / "capture"), "--quiet"]
+        cmd = gaitcap_command() + ["capture", SAMPLE, "-o", str(tmp / "capture"), "--quiet",
+                                   "--format", "bvh,gltf,glb,usd,fbx"]
         print(f"(capturing {SAMPLE}: {' '.join(cmd)})", flush=True)
         ok = subprocess.run(cmd, cwd=ROOT).returncode == 0
         _capture_out = tmp / "capture" if ok else False
@@ -175,7 +178,8 @@ def run_gaitcap(args: list, label: str) -> bool:
 
 
 def fbx_ntsc():
-    """Re-exports the golden capture at 30000/1001 fps without its first 3 frames, then checks its FBX."""
+    """Re-exports the golden capture at 30000/1001 fps without its first 3 frames as GLB and FBX (the binary's
+    own), then checks the FBX against the GLB."""
     import json
 
     tmp = Path(tempfile.mkdtemp(prefix="gaitcap_fbx_ntsc_"))
@@ -184,22 +188,33 @@ def fbx_ntsc():
     capture["source"]["fps"] = 30000 / 1001
     capture["per_frame"] = capture["per_frame"][3:]
     (tmp / "capture.json").write_text(json.dumps(capture))
-    if not run_gaitcap(["export", str(tmp / "capture.json"), "-o", str(tmp / "out"), "--format", "glb"],
+    if not run_gaitcap(["export", str(tmp / "capture.json"), "-o", str(tmp / "out"), "--format", "glb,fbx"],
                        "export the 29.97 fps capture"):
         return False
-    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(tmp / "out" / "walk.glb"), "--input-forward", "+x"]
+    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(tmp / "out" / "walk.glb"), "--fbx", str(tmp / "out" / "walk.fbx"),
+           "--input-forward", "+x", "--fps", str(30000 / 1001)]
     return subprocess.run(cmd, cwd=ROOT).returncode == 0
 
 
 def fbx_retarget():
-    """Retargets the golden capture onto the UE5 sample rig (GLB with a skinned mesh), then checks its FBX."""
+    """Retargets the golden capture from frame 21 (after the frame it leaves out: the FBX retarget fills gaps
+    before the foot pass, the GLB keeps them, so only a gap-free capture gives both the same keys) onto the UE5
+    sample rig (GLB with a skinned mesh) as GLB and as FBX (the binary's own), then checks the FBX against the
+    GLB."""
+    import json
+
     tmp = Path(tempfile.mkdtemp(prefix="gaitcap_fbx_retarget_"))
     atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    capture = json.loads((ROOT / GOLDEN / "capture.json").read_text())
+    capture["per_frame"] = [f for f in capture["per_frame"] if f["index"] > 20]
+    (tmp / "capture.json").write_text(json.dumps(capture))
     out = tmp / "walk_ue5.glb"
-    if not run_gaitcap(["retarget", f"{GOLDEN}/capture.json", "--rig", "samples/rigs/ue5_mannequin.glb", "-o",
-                        str(out)], "retarget onto the UE5 sample rig"):
-        return False
-    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(out), "--input-forward", "+z"]
+    for o in (out, out.with_suffix(".fbx")):
+        if not run_gaitcap(["retarget", str(tmp / "capture.json"), "--rig", "samples/rigs/ue5_mannequin.glb", "-o",
+                            str(o)], "retarget onto the UE5 sample rig"):
+            return False
+    cmd = [PY, "scripts/fbx_check.py", "--gltf", str(out), "--fbx", str(out.with_suffix(".fbx")),
+           "--input-forward", "+z"]
     return subprocess.run(cmd, cwd=ROOT).returncode == 0
 
 

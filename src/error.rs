@@ -79,6 +79,13 @@ pub enum ErrorKind {
     Other,
 }
 
+impl From<crate::output::fbx::FbxError> for Error {
+    /// A converter that is missing or failed outside an export (looked up before one) is an export's failure.
+    fn from(e: crate::output::fbx::FbxError) -> Self {
+        Error::Export(ExportError::Fbx(e))
+    }
+}
+
 impl Error {
     /// The kind of failure.
     pub fn kind(&self) -> ErrorKind {
@@ -126,6 +133,7 @@ fn export_kind(x: &ExportError) -> ErrorKind {
         ExportError::Gltf(g) => writer_kind(matches!(g, GltfError::Io { .. })),
         ExportError::Usd(u) => writer_kind(matches!(u, UsdError::Io(_))),
         ExportError::Camera(_) => ErrorKind::Other,
+        ExportError::Fbx(f) => writer_kind(f.is_output()),
     }
 }
 
@@ -138,6 +146,7 @@ fn retarget_kind(r: &RetargetError) -> ErrorKind {
         RetargetError::Bvh(b) => writer_kind(matches!(b, BvhError::Io(_))),
         RetargetError::Gltf(g) => writer_kind(matches!(g, GltfError::Io { .. })),
         RetargetError::Usd(u) => writer_kind(matches!(u, UsdError::Io(_))),
+        RetargetError::Fbx(f) => writer_kind(f.is_output()),
         _ => ErrorKind::Other,
     }
 }

@@ -1,6 +1,7 @@
 //! Writing a rigged capture in the formats animators and engines take: BVH (with a CSV of confidence and
 //! gait events beside it), glTF 2.0 (`.gltf` + `.bin` and `.glb`), USD (`.usda`), the camera (`camera.json`),
-//! the root curve of an in-place export, and the leg contours as an SVG sequence.
+//! FBX (Blender's own exporter run on the GLB, [`crate::output::fbx`]), the root curve of an in-place export,
+//! and the leg contours as an SVG sequence.
 //!
 //! Every file is staged and renamed into the output folder only when all are complete
 //! ([`crate::output::StagedFiles`]); files of the same names are not overwritten without `--force`.
@@ -17,6 +18,7 @@ use crate::exporters::bvh::{self, BvhOptions, BvhUnits};
 use crate::exporters::gltf::{self, GltfOptions};
 use crate::exporters::usd::{self, UsdOptions};
 use crate::exporters::{CameraFile, GaitEventKind, Side};
+use crate::output::fbx::{Facing, FbxConverter, FbxError, FbxSettings};
 use crate::output::{OutputError, Overwrite, StagedFiles};
 use crate::rig::Rig;
 
@@ -33,11 +35,30 @@ pub enum Format {
     Glb,
     /// USD text `.usda` (UsdSkel).
     Usd,
+    /// FBX `.fbx` for Unity, Unreal and Mixamo, written by Blender's FBX exporter from the GLB (needs Blender
+    /// or a Python with `bpy`; not in the default set).
+    Fbx,
 }
 
 impl Format {
     /// All formats, the default of `gaitcap export` and `gaitcap capture`.
     pub const ALL: [Format; 4] = [Format::Bvh, Format::Gltf, Format::Glb, Format::Usd];
+
+    /// The FBX converter `formats` need: found when they hold FBX, `None` otherwise. Look it up before a long
+    /// capture, so that a missing Blender is reported at once.
+    ///
+    /// # Errors
+    /// As [`FbxConverter::find`].
+    pub fn converter(
+        formats: &[Format],
+        settings: &FbxSettings,
+    ) -> Result<Option<FbxConverter>, FbxError> {
+        if formats.contains(&Format::Fbx) {
+            FbxConverter::find(settings.converter.as_deref()).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
 }
 
 /// Length unit of BVH files.
@@ -62,6 +83,8 @@ pub struct ExportConfig {
     pub bvh_units: Units,
     /// Also write the leg contours as `contours/NNNNNN.svg`.
     pub contours_svg: bool,
+    /// Where the FBX converter is.
+    pub fbx: FbxSettings,
 }
 
 impl Default for ExportConfig {
@@ -71,6 +94,7 @@ impl Default for ExportConfig {
             name: "walk".into(),
             bvh_units: Units::Cm,
             contours_svg: true,
+            fbx: FbxSettings::default(),
         }
     }
 }
@@ -90,6 +114,9 @@ pub enum ExportError {
     /// Camera file.
     #[error("cannot export the camera")]
     Camera(#[from] crate::exporters::CameraError),
+    /// FBX conversion.
+    #[error(transparent)]
+    Fbx(#[from] FbxError),
     /// Writing files.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -127,12 +154,19 @@ pub fn write_all(
     cfg: &ExportConfig,
     overwrite: Overwrite,
 ) -> Result<Vec<PathBuf>, ExportError> {
+    let converter = Format::converter(&cfg.formats, &cfg.fbx)?;
     let staged = StagedFiles::new(dir, overwrite)?;
     let out = staged.path();
     let name = &cfg.name;
     let contiguous = rig.motion.to_contiguous();
     for format in &cfg.formats {
         match format {
+            Format::Fbx => {
+                let converter = converter.as_ref().ok_or_else(|| FbxError::NotFound {
+                    tried: "nothing".into(),
+                })?;
+                write_fbx(converter, out, name, rig)?;
+            }
             Format::Bvh => {
                 let units = match cfg.bvh_units {
                     Units::M => BvhUnits::Metres,
@@ -197,6 +231,27 @@ pub fn write_all(
         }
     }
     Ok(staged.commit()?)
+}
+
+/// Writes `NAME.fbx` into `out` (staging) from a GLB made in a work folder that is removed before the staged
+/// files are committed.
+fn write_fbx(
+    converter: &FbxConverter,
+    out: &Path,
+    name: &str,
+    rig: &Rig,
+) -> Result<(), ExportError> {
+    let work = out.join(".fbx-work");
+    std::fs::create_dir_all(&work).map_err(io_err(&work))?;
+    let glb = work.join(format!("{name}.glb"));
+    let opts = GltfOptions {
+        binary: true,
+        ..GltfOptions::default()
+    };
+    gltf::write(&glb, &rig.skeleton, &rig.motion, Some(&rig.camera), &opts)?;
+    converter.convert(&glb, &out.join(format!("{name}.fbx")), Facing::PlusX, &work)?;
+    std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
+    Ok(())
 }
 
 fn has_contours(capture: &Capture) -> bool {

@@ -56,7 +56,9 @@ use glam::{Quat, Vec3};
 use thiserror::Error;
 
 pub use bone_map::{BoneMapError, MapFile, Preset, ResolvedMap, JOINTS, REQUIRED};
-pub use rig_file::{load_rig, write_output, OutputFormat, RigSource, RigUnits, TargetRig};
+pub use rig_file::{
+    load_rig, write_output, write_output_with, OutputFormat, RigSource, RigUnits, TargetRig,
+};
 pub use root::stance_phases;
 
 use self::transfer::{angle_deg, direction, world_of, Transfer};
@@ -107,6 +109,9 @@ pub enum RetargetError {
     /// Writing USD.
     #[error("cannot write the USD output")]
     Usd(#[from] usd::UsdError),
+    /// Writing FBX (Blender's exporter).
+    #[error(transparent)]
+    Fbx(#[from] crate::output::fbx::FbxError),
     /// Staging or committing the output.
     #[error(transparent)]
     Output(#[from] OutputError),

@@ -1,5 +1,6 @@
 //! The rig files of a retarget: the target rig read from BVH or glTF ([`load_rig`]), and the retargeted
-//! motion written on the rig's own hierarchy in BVH, glTF/GLB or USD ([`write_output`]).
+//! motion written on the rig's own hierarchy in BVH, glTF/GLB, USD or FBX ([`write_output`]; FBX is the GLB
+//! converted by Blender's exporter, [`crate::output::fbx`]).
 //!
 //! **In:** a rig file and its length unit ([`RigUnits`]); a [`Retargeted`] result and an output path.
 //! **Out:** a [`TargetRig`]; the written files.
@@ -11,6 +12,7 @@ use crate::exporters::bvh::{self, BvhOptions, BvhUnits};
 use crate::exporters::gltf::{self, GltfOptions, MeshInfo};
 use crate::exporters::usd::{self, UsdOptions};
 use crate::exporters::{Joint, Skeleton};
+use crate::output::fbx::{Facing, FbxConverter, FbxSettings};
 use crate::output::{Overwrite, StagedFiles};
 
 /// Length unit of a BVH rig (BVH does not declare one).
@@ -160,6 +162,8 @@ pub enum OutputFormat {
     Glb,
     /// `.usda`
     Usda,
+    /// `.fbx` (the `.glb` converted by Blender's FBX exporter)
+    Fbx,
 }
 
 impl OutputFormat {
@@ -173,9 +177,10 @@ impl OutputFormat {
             "gltf" => Ok(OutputFormat::Gltf),
             "glb" => Ok(OutputFormat::Glb),
             "usda" => Ok(OutputFormat::Usda),
+            "fbx" => Ok(OutputFormat::Fbx),
             _ => Err(RetargetError::Extension {
                 path: path.to_path_buf(),
-                expected: "the output must be .bvh, .gltf, .glb or .usda",
+                expected: "the output must be .bvh, .gltf, .glb, .usda or .fbx",
             }),
         }
     }
@@ -187,7 +192,8 @@ impl OutputFormat {
 /// stick figure. BVH needs contiguous frames: frames missing from the motion are interpolated here, so
 /// retarget a [`Motion::to_contiguous`](crate::exporters::Motion::to_contiguous) source for BVH (the command line does) to have the foot pass see
 /// them too. Files are staged and moved into place only when complete; existing files are refused
-/// unless `overwrite` is [`Overwrite::Force`]. Returns the files written.
+/// unless `overwrite` is [`Overwrite::Force`]. Returns the files written. FBX is the GLB converted by the
+/// converter found with default [`FbxSettings`] (see [`write_output_with`]).
 ///
 /// # Errors
 /// An unsupported extension, a writer's error, or an output error.
@@ -197,7 +203,25 @@ pub fn write_output(
     result: &Retargeted,
     overwrite: Overwrite,
 ) -> Result<Vec<PathBuf>, RetargetError> {
+    write_output_with(output, rig, result, overwrite, &FbxSettings::default())
+}
+
+/// [`write_output`] with the FBX converter given by `fbx`.
+///
+/// # Errors
+/// As [`write_output`]; for FBX also no converter found, or a failed conversion.
+pub fn write_output_with(
+    output: &Path,
+    rig: &TargetRig,
+    result: &Retargeted,
+    overwrite: Overwrite,
+    fbx: &FbxSettings,
+) -> Result<Vec<PathBuf>, RetargetError> {
     let format = OutputFormat::of(output)?;
+    let converter = match format {
+        OutputFormat::Fbx => Some(FbxConverter::find(fbx.converter.as_deref())?),
+        _ => None,
+    };
     let dir = match output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -246,23 +270,17 @@ pub fn write_output(
             std::io::Write::flush(&mut w).map_err(io(&path))?;
         }
         OutputFormat::Gltf | OutputFormat::Glb => {
-            let options = GltfOptions {
-                binary: format == OutputFormat::Glb,
-                animation_name: "retargeted".into(),
-                ..GltfOptions::default()
-            };
-            match rig.source {
-                RigSource::Gltf { .. } => gltf::rewrite_animation(
-                    &rig.path,
-                    &path,
-                    &result.skeleton,
-                    &result.motion,
-                    &options,
-                )?,
-                RigSource::Bvh { .. } => {
-                    gltf::write(&path, &result.skeleton, &result.motion, None, &options)?
-                }
+            write_gltf(&path, rig, result, format == OutputFormat::Glb)?;
+        }
+        OutputFormat::Fbx => {
+            let work = staged.path().join(".fbx-work");
+            std::fs::create_dir_all(&work).map_err(io(&work))?;
+            let glb = work.join(Path::new(&name).with_extension("glb"));
+            write_gltf(&glb, rig, result, true)?;
+            if let Some(c) = &converter {
+                c.convert(&glb, &path, Facing::FromFeet, &work)?;
             }
+            std::fs::remove_dir_all(&work).map_err(io(&work))?;
         }
         OutputFormat::Usda => {
             let file = std::fs::File::create(&path).map_err(io(&path))?;
@@ -278,4 +296,32 @@ pub fn write_output(
         }
     }
     Ok(staged.commit()?)
+}
+
+/// The retargeted glTF: the rig's own document with the new animation for a glTF rig, our skinned stick figure
+/// on the rig's hierarchy for a BVH rig.
+fn write_gltf(
+    path: &Path,
+    rig: &TargetRig,
+    result: &Retargeted,
+    binary: bool,
+) -> Result<(), RetargetError> {
+    let options = GltfOptions {
+        binary,
+        animation_name: "retargeted".into(),
+        ..GltfOptions::default()
+    };
+    match rig.source {
+        RigSource::Gltf { .. } => gltf::rewrite_animation(
+            &rig.path,
+            path,
+            &result.skeleton,
+            &result.motion,
+            &options,
+        )?,
+        RigSource::Bvh { .. } => {
+            gltf::write(path, &result.skeleton, &result.motion, None, &options)?
+        }
+    }
+    Ok(())
 }

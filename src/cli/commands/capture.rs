@@ -17,6 +17,7 @@ use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::cli::exit::Lib;
 use crate::config;
 use crate::output::export::{write_all, ExportConfig, Format};
+use crate::output::fbx::FbxSettings;
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
 use crate::pipeline::{CaptureOptions, PipelineConfig, Stage};
 use crate::rig::{self, Arms, RigConfig};
@@ -64,9 +65,13 @@ pub struct Args {
     /// Frame rate (default: the video's own, or 25 for a frame folder)
     #[arg(long)]
     pub fps: Option<f64>,
-    /// Export formats, comma separated (`none` for capture.json only)
+    /// Export formats, comma separated: bvh, gltf, glb, usd, fbx (`none` for capture.json only)
     #[arg(long, value_delimiter = ',', default_values = ["bvh", "gltf", "glb", "usd"])]
     pub format: Vec<String>,
+    /// For --format fbx: a Blender executable or a Python with bpy (default: $GAITCAP_BLENDER, a
+    /// .venv/bin/python with bpy in or above the current folder or gaitcap's, `blender` on PATH)
+    #[arg(long, value_name = "PATH")]
+    pub blender: Option<PathBuf>,
     /// Arm motion in the exports: at rest (not measured) or a normative swing marked as synthesised
     #[arg(long, value_enum, default_value_t = Arms::Rest)]
     pub arms: Arms,
@@ -149,7 +154,7 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
         .iter()
         .map(|n| {
             <Format as clap::ValueEnum>::from_str(n, true).map_err(|_| {
-                anyhow::anyhow!("unknown export format `{n}`; use bvh, gltf, glb, usd or none")
+                anyhow::anyhow!("unknown export format `{n}`; use bvh, gltf, glb, usd, fbx or none")
             })
         })
         .collect()
@@ -162,6 +167,8 @@ pub(crate) struct Settings {
     pub pipeline: PipelineConfig,
     /// Export formats.
     pub formats: Vec<Format>,
+    /// The FBX converter (found before any capture starts).
+    pub fbx: FbxSettings,
     /// Arm motion in the exports.
     pub arms: Arms,
     /// Whether an output folder holding results may be replaced.
@@ -250,6 +257,7 @@ pub(crate) fn capture_one(
         .lib()?;
         let export = ExportConfig {
             formats: settings.formats.clone(),
+            fbx: settings.fbx.clone(),
             ..ExportConfig::default()
         };
         write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse).lib()?;
@@ -275,9 +283,21 @@ pub fn run(args: &Args) -> Result<()> {
     if args.settings.print(&pipeline)? {
         return Ok(());
     }
+    let formats = formats(&args.format)?;
+    // A missing Blender is reported before minutes of capture, not after.
+    let converter = Format::converter(
+        &formats,
+        &FbxSettings {
+            converter: args.blender.clone(),
+        },
+    )
+    .lib()?;
     let settings = Settings {
         pipeline,
-        formats: formats(&args.format)?,
+        formats,
+        fbx: FbxSettings {
+            converter: converter.map(|c| c.program().to_path_buf()),
+        },
         arms: args.arms,
         overwrite: if args.force {
             Overwrite::Force

@@ -1,4 +1,4 @@
-//! `gaitcap export`: a capture as BVH, glTF, GLB and USD, with the camera and contours.
+//! `gaitcap export`: a capture as BVH, glTF, GLB, USD and FBX, with the camera and contours.
 
 use std::path::PathBuf;
 
@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use crate::capture::Capture;
 use crate::cli::exit::Lib;
 use crate::output::export::{write_all, ExportConfig, Format, Units};
+use crate::output::fbx::FbxSettings;
 use crate::output::Overwrite;
 use crate::rig::{self, Arms, RigConfig};
 
@@ -21,6 +22,10 @@ pub struct Args {
     /// Formats to write, comma separated
     #[arg(long, value_delimiter = ',', default_values = ["bvh", "gltf", "glb", "usd"])]
     pub format: Vec<Format>,
+    /// For --format fbx: a Blender executable or a Python with bpy (default: $GAITCAP_BLENDER, a
+    /// .venv/bin/python with bpy in or above the current folder or gaitcap's, `blender` on PATH)
+    #[arg(long, value_name = "PATH")]
+    pub blender: Option<PathBuf>,
     /// Remove the root's horizontal motion (for game engines); the root curve is written beside
     #[arg(long)]
     pub in_place: bool,
@@ -61,6 +66,9 @@ pub fn run(args: &Args) -> Result<()> {
         formats: args.format.clone(),
         name: args.name.clone(),
         bvh_units: args.bvh_units,
+        fbx: FbxSettings {
+            converter: args.blender.clone(),
+        },
         ..ExportConfig::default()
     };
     let overwrite = if args.force {

@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 
 use crate::capture::Capture;
 use crate::cli::exit::Lib;
+use crate::output::fbx::{FbxConverter, FbxSettings};
 use crate::output::Overwrite;
 use crate::retarget::{self, MapFile, Preset, RetargetOptions, RigUnits};
 use crate::rig::{self, Arms, RigConfig};
@@ -18,9 +19,13 @@ pub struct Args {
     /// The target rig: .bvh (offsets are the rest pose), .gltf or .glb (node TRS of the skin joints)
     #[arg(long)]
     pub rig: PathBuf,
-    /// Output file: .bvh, .gltf (+ .bin), .glb or .usda
+    /// Output file: .bvh, .gltf (+ .bin), .glb, .usda or .fbx (Blender's FBX exporter on the .glb)
     #[arg(short, long)]
     pub output: PathBuf,
+    /// For .fbx: a Blender executable or a Python with bpy (default: $GAITCAP_BLENDER, a .venv/bin/python
+    /// with bpy in or above the current folder or gaitcap's, `blender` on PATH)
+    #[arg(long, value_name = "PATH")]
+    pub blender: Option<PathBuf>,
     /// Bone map file (TOML, `[bones]` with gaitcap joint names as keys, e.g. `thigh_l = "LeftUpLeg"`)
     #[arg(long)]
     pub map: Option<PathBuf>,
@@ -51,6 +56,13 @@ pub struct Args {
 #[allow(clippy::print_stdout)]
 pub fn run(args: &Args) -> Result<()> {
     let format = retarget::OutputFormat::of(&args.output).lib()?;
+    let mut fbx = FbxSettings {
+        converter: args.blender.clone(),
+    };
+    if format == retarget::OutputFormat::Fbx {
+        let found = FbxConverter::find(fbx.converter.as_deref()).lib()?;
+        fbx.converter = Some(found.program().to_path_buf());
+    }
     let capture = Capture::read(&args.capture).lib()?;
     let source = rig::build(
         &capture,
@@ -62,9 +74,13 @@ pub fn run(args: &Args) -> Result<()> {
     .lib()
     .with_context(|| format!("cannot rig {}", args.capture.display()))?;
     let mut source = source;
-    if format == retarget::OutputFormat::Bvh {
-        // BVH frames must follow each other: retarget the filled frames too, so that the foot pass sees them
-        // (interpolating after the foot pass could put a foot through the floor).
+    if matches!(
+        format,
+        retarget::OutputFormat::Bvh | retarget::OutputFormat::Fbx
+    ) {
+        // BVH frames must follow each other, and the FBX take is baked on every frame: retarget the filled
+        // frames too, so that the foot pass sees them (interpolating after the foot pass could put a foot
+        // through the floor).
         source.motion = source.motion.to_contiguous();
     }
     let target = retarget::load_rig(&args.rig, args.rig_units).lib()?;
@@ -82,7 +98,8 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         Overwrite::Refuse
     };
-    let written = retarget::write_output(&args.output, &target, &result, overwrite).lib()?;
+    let written =
+        retarget::write_output_with(&args.output, &target, &result, overwrite, &fbx).lib()?;
     let r = &result.report;
     println!(
         "retargeted {} frames onto {} ({} bones, {} mapped by {}); root scale {:.3}",
