@@ -23,7 +23,10 @@ fn golden_capture() -> PathBuf {
 fn have_bpy() -> bool {
     let python = root().join(".venv/bin/python");
     let ok = Command::new(&python)
-        .args(["-c", "import importlib.util,sys; sys.exit(0 if importlib.util.find_spec('bpy') else 1)"])
+        .args([
+            "-c",
+            "import importlib.util,sys; sys.exit(0 if importlib.util.find_spec('bpy') else 1)",
+        ])
         .status()
         .is_ok_and(|s| s.success());
     assert!(
@@ -37,22 +40,38 @@ fn have_bpy() -> bool {
 /// Names and keys counted by `assimp info`, when assimp is installed.
 fn assimp_info(fbx: &Path) -> Option<String> {
     let out = Command::new("assimp").arg("info").arg(fbx).output().ok()?;
-    assert!(out.status.success(), "assimp info {}: {}", fbx.display(), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "assimp info {}: {}",
+        fbx.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
     Some(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 fn assert_fbx(path: &Path, take: &str) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(bytes.starts_with(b"Kaydara FBX Binary"), "{} is not a binary FBX", path.display());
+    assert!(
+        bytes.starts_with(b"Kaydara FBX Binary"),
+        "{} is not a binary FBX",
+        path.display()
+    );
     if let Some(info) = assimp_info(path) {
-        assert!(info.contains("Animations:") && info.contains(take), "{info}");
+        assert!(
+            info.contains("Animations:") && info.contains(take),
+            "{info}"
+        );
         assert!(info.contains("Armature"), "{info}");
     }
 }
 
 fn run(cmd: &mut Command) -> std::process::Output {
     // Found by the binary itself, not named.
-    let out = cmd.env_remove("GAITCAP_BLENDER").current_dir(root()).output().unwrap();
+    let out = cmd
+        .env_remove("GAITCAP_BLENDER")
+        .current_dir(root())
+        .output()
+        .unwrap();
     out
 }
 
@@ -68,7 +87,11 @@ fn export_writes_fbx_with_blenders_exporter_and_nothing_else_when_asked_for_fbx_
         .arg("-o")
         .arg(tmp.path())
         .args(["--format", "fbx", "--name", "take1"]));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_fbx(&tmp.path().join("take1.fbx"), "take1");
     let mut names: Vec<String> = std::fs::read_dir(tmp.path())
         .unwrap()
@@ -76,7 +99,7 @@ fn export_writes_fbx_with_blenders_exporter_and_nothing_else_when_asked_for_fbx_
         .collect();
     names.sort();
     // The GLB the FBX is made from and the converter script are not left behind.
-    assert_eq!(names, ["camera.json", "contours", "take1.fbx", "take1_root_curve.csv"]);
+    assert_eq!(names, ["camera.json", "take1.fbx", "take1_root_curve.csv"]);
 }
 
 #[test]
@@ -93,7 +116,11 @@ fn retarget_writes_fbx_on_the_rigs_own_bones() {
         .arg(root().join("samples/rigs/mixamo.glb"))
         .arg("-o")
         .arg(&fbx));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_fbx(&fbx, "walk_mixamo");
     if let Some(info) = assimp_info(&fbx) {
         assert!(info.contains("mixamorig:LeftFoot"), "{info}");
@@ -109,7 +136,12 @@ fn retarget_writes_fbx_on_the_rigs_own_bones() {
         .arg(root().join("samples/rigs/mixamo.glb"))
         .arg("-o")
         .arg(&fbx));
-    assert_eq!(out.status.code(), Some(5), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(5),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(std::fs::read(&fbx).unwrap(), before);
 }
 

@@ -1041,8 +1041,11 @@ fn errors_are_clear() {
     let rig = retarget::load_rig(&samples().join("smpl.glb"), RigUnits::Auto).unwrap();
     let map = bone_map::resolve(&rig.skeleton, Some(Preset::Smpl), None).unwrap();
     let r = retarget::retarget(&src, &rig.skeleton, &map, &RetargetOptions::default()).unwrap();
-    let e = retarget::write_output(Path::new("out.fbx"), &rig, &r, Overwrite::Refuse).unwrap_err();
-    assert!(e.to_string().contains(".bvh, .gltf, .glb or .usda"), "{e}");
+    let e = retarget::write_output(Path::new("out.txt"), &rig, &r, Overwrite::Refuse).unwrap_err();
+    assert!(
+        e.to_string().contains(".bvh, .gltf, .glb, .usda or .fbx"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -29,7 +29,8 @@ pub const CONVERTER_ENV: &str = "GAITCAP_BLENDER";
 const SCRIPT_EXIT_OUTPUT: i32 = 5;
 /// Python code that prints [`BPY_FOUND`] when `bpy` can be imported, without importing it (which takes
 /// seconds); a program that is not Python prints something else.
-const HAS_BPY: &str = "import importlib.util; print('gaitcap: bpy' if importlib.util.find_spec('bpy') else '')";
+const HAS_BPY: &str =
+    "import importlib.util; print('gaitcap: bpy' if importlib.util.find_spec('bpy') else '')";
 /// What [`HAS_BPY`] prints when `bpy` is there.
 const BPY_FOUND: &str = "gaitcap: bpy";
 /// What to tell a user who has neither.
@@ -67,7 +68,9 @@ impl Facing {
 #[derive(Debug, Error)]
 pub enum FbxError {
     /// No converter found.
-    #[error("cannot write FBX: no Blender and no Python with bpy found (tried {tried}). {INSTALL_HINT}")]
+    #[error(
+        "cannot write FBX: no Blender and no Python with bpy found (tried {tried}). {INSTALL_HINT}"
+    )]
     NotFound {
         /// What was looked at.
         tried: String,
@@ -145,7 +148,9 @@ fn is_blender(program: &Path) -> bool {
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .output()
-        .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).starts_with("Blender"))
+        .is_ok_and(|o| {
+            o.status.success() && String::from_utf8_lossy(&o.stdout).starts_with("Blender")
+        })
 }
 
 /// `.venv/bin/python` in `start` and the folders above it.
@@ -178,7 +183,10 @@ impl FbxConverter {
         }
         let mut tried = Vec::new();
         let mut starts: Vec<PathBuf> = std::env::current_dir().into_iter().collect();
-        if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+        if let Some(dir) = std::env::current_exe()
+            .ok()
+            .and_then(|e| e.parent().map(Path::to_path_buf))
+        {
             starts.push(dir);
         }
         for start in &starts {
@@ -227,7 +235,12 @@ impl FbxConverter {
             path: path.to_path_buf(),
             problem: problem.into(),
         };
-        if Command::new(path).arg("--version").stdin(Stdio::null()).output().is_err() {
+        if Command::new(path)
+            .arg("--version")
+            .stdin(Stdio::null())
+            .output()
+            .is_err()
+        {
             return Err(unusable("it cannot be run"));
         }
         if is_blender(path) {
@@ -235,7 +248,9 @@ impl FbxConverter {
         } else if python_has_bpy(path) {
             Ok(Self::python(path.to_path_buf()))
         } else {
-            Err(unusable("it is neither Blender nor a Python that can import bpy"))
+            Err(unusable(
+                "it is neither Blender nor a Python that can import bpy",
+            ))
         }
     }
 
@@ -249,7 +264,13 @@ impl FbxConverter {
     ///
     /// # Errors
     /// The script cannot be written, or the conversion fails (its message is kept).
-    pub fn convert(&self, gltf: &Path, fbx: &Path, facing: Facing, work: &Path) -> Result<(), FbxError> {
+    pub fn convert(
+        &self,
+        gltf: &Path,
+        fbx: &Path,
+        facing: Facing,
+        work: &Path,
+    ) -> Result<(), FbxError> {
         let script = work.join(SCRIPT_NAME);
         std::fs::create_dir_all(work)
             .and_then(|()| std::fs::write(&script, SCRIPT))
@@ -259,9 +280,15 @@ impl FbxConverter {
             })?;
         let mut cmd = Command::new(&self.program);
         if self.runner == Runner::Blender {
-            cmd.args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
-                .arg(&script)
-                .arg("--");
+            cmd.args([
+                "-b",
+                "--factory-startup",
+                "--python-exit-code",
+                "1",
+                "--python",
+            ])
+            .arg(&script)
+            .arg("--");
         } else {
             cmd.arg(&script);
         }
@@ -314,7 +341,10 @@ mod tests {
         let e = FbxConverter::find(Some(Path::new("/bin/true"))).unwrap_err();
         assert!(matches!(e, FbxError::Unusable { .. }), "{e}");
         let text = e.to_string();
-        assert!(text.contains("/bin/true") && text.contains("pip install bpy"), "{text}");
+        assert!(
+            text.contains("/bin/true") && text.contains("pip install bpy"),
+            "{text}"
+        );
         let e = FbxConverter::find(Some(Path::new("/nonexistent/blender"))).unwrap_err();
         assert!(e.to_string().contains("cannot be run"), "{e}");
     }

@@ -312,13 +312,9 @@ fn write_gltf(
         ..GltfOptions::default()
     };
     match rig.source {
-        RigSource::Gltf { .. } => gltf::rewrite_animation(
-            &rig.path,
-            path,
-            &result.skeleton,
-            &result.motion,
-            &options,
-        )?,
+        RigSource::Gltf { .. } => {
+            gltf::rewrite_animation(&rig.path, path, &result.skeleton, &result.motion, &options)?
+        }
         RigSource::Bvh { .. } => {
             gltf::write(path, &result.skeleton, &result.motion, None, &options)?
         }
