@@ -43,3 +43,6 @@ pub mod synth;
 pub use error::{Error, ErrorKind};
 pub use gaitcap_exporters as exporters;
 pub use pipeline::{capture, capture_with, CaptureOptions};
+
+/// This gaitcap's version (the crate version), as the files it writes name it.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
