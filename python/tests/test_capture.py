@@ -129,7 +129,9 @@ def test_capture_releases_the_gil() -> None:
 def test_a_settings_file_is_read_and_the_height_given_wins(tmp_path: Path) -> None:
     cfg = tmp_path / "settings.toml"
     cfg.write_text("height_m = 1.6\n")
-    a = gaitcap.capture(SAMPLE / "frames", config=cfg)
-    assert a.height_m == pytest.approx(1.6)
-    b = gaitcap.capture(SAMPLE / "frames", height_m=1.9, config=cfg)
-    assert b.height_m == pytest.approx(1.9)
+    walk = gaitcap.capture(SAMPLE / "frames", height_m=1.9, config=cfg)
+    assert walk.height_m == pytest.approx(1.9)
+    # The file is read: its own height, out of range, is refused when none is given.
+    cfg.write_text("height_m = 7.0\n")
+    with pytest.raises(gaitcap.CaptureError, match="height_m"):
+        gaitcap.capture(SAMPLE / "frames", config=cfg)
