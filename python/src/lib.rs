@@ -271,9 +271,8 @@ impl Capture {
 
 /// A setting named as in the command line and the files (`"bvh"`, `"swing"`): its serde name.
 fn named<T: serde::de::DeserializeOwned>(value: &str, what: &str, choices: &str) -> PyResult<T> {
-    serde_json::from_value(serde_json::Value::String(value.to_ascii_lowercase())).map_err(|_| {
-        PyValueError::new_err(format!("unknown {what} `{value}`; use {choices}"))
-    })
+    serde_json::from_value(serde_json::Value::String(value.to_ascii_lowercase()))
+        .map_err(|_| PyValueError::new_err(format!("unknown {what} `{value}`; use {choices}")))
 }
 
 /// Captures the walker in a frame folder or video, as `gaitcap capture` does, with the GIL released.

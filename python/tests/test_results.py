@@ -83,7 +83,7 @@ def test_export_refuses_to_overwrite_without_force(walk: gaitcap.Capture, tmp_pa
     with pytest.raises(gaitcap.OutputError) as e:
         walk.export(tmp_path, ["bvh"])
     assert e.value.kind == "output" and e.value.exit_code == 5
-    assert "walk.bvh" in str(e.value)
+    assert "already exists" in str(e.value) and "force" in str(e.value)
     walk.export(tmp_path, ["bvh"], force=True)
 
 

@@ -90,18 +90,21 @@ pub fn normalise(capture: &Capture, events: &[Event]) -> Vec<CycleRow> {
                 .collect();
             let Some(samples) = samples else { continue };
             cycle += 1;
-            rows.extend(samples.into_iter().enumerate().map(|(percent, (frame, v))| {
-                CycleRow {
-                    leg,
-                    cycle,
-                    percent,
-                    frame,
-                    hip_deg: v[0],
-                    knee_deg: v[1],
-                    ankle_deg: v[2],
-                    pelvis_rotation_deg: v[3],
-                }
-            }));
+            rows.extend(
+                samples
+                    .into_iter()
+                    .enumerate()
+                    .map(|(percent, (frame, v))| CycleRow {
+                        leg,
+                        cycle,
+                        percent,
+                        frame,
+                        hip_deg: v[0],
+                        knee_deg: v[1],
+                        ankle_deg: v[2],
+                        pelvis_rotation_deg: v[3],
+                    }),
+            );
         }
     }
     rows
@@ -119,7 +122,8 @@ mod tests {
 
     fn capture(indices: impl Iterator<Item = usize>) -> Capture {
         let mut c = Capture::read(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain/truth.json"),
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("samples/synth-plain/truth.json"),
         )
         .expect("the bundled truth reads");
         c.per_frame = indices
@@ -189,13 +193,17 @@ mod tests {
     #[test]
     fn the_bundled_walk_has_cycles_of_both_legs() {
         let c = Capture::read(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/synth-plain/truth.json"),
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("samples/synth-plain/truth.json"),
         )
         .expect("the bundled truth reads");
         let rows = of_capture(&c);
         for leg in Leg::BOTH {
             let n = rows.iter().filter(|r| r.leg == leg).count();
-            assert!(n >= SAMPLES_PER_CYCLE && n % SAMPLES_PER_CYCLE == 0, "{leg:?}: {n}");
+            assert!(
+                n >= SAMPLES_PER_CYCLE && n % SAMPLES_PER_CYCLE == 0,
+                "{leg:?}: {n}"
+            );
         }
     }
 }
