@@ -52,6 +52,11 @@ fn to_py(e: &Error) -> PyErr {
     })
 }
 
+/// A library error, boxed to cross back from the GIL-free closures (it is large).
+fn boxed(e: impl Into<Error>) -> Box<Error> {
+    Box::new(e.into())
+}
+
 /// `values` as little-endian `float64` bytes.
 fn f64_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
     let bytes: Vec<u8> = values.flat_map(f64::to_le_bytes).collect();
@@ -66,12 +71,12 @@ fn joint_list(j: &LegJoints) -> [[f64; 2]; 5] {
 /// Leg values of every frame, left leg first.
 fn per_leg<'a, T: 'a>(
     frames: &'a [FrameRecord],
-    mut f: impl FnMut(&'a gaitcap::capture::LegRecord) -> T + 'a,
+    f: impl FnMut(&'a gaitcap::capture::LegRecord) -> T + 'a,
 ) -> impl Iterator<Item = T> + 'a {
     frames
         .iter()
         .flat_map(move |r| [&r.legs.left, &r.legs.right])
-        .map(move |l| f(l))
+        .map(f)
 }
 
 /// A capture, as `capture.json` holds it.
@@ -262,8 +267,8 @@ impl Capture {
         };
         let capture = &self.inner;
         py.detach(|| {
-            let rig = rig::build(capture, &rig_cfg).map_err(Error::from)?;
-            write_all(&output, &rig, capture, &export, overwrite).map_err(Error::from)
+            let rig = rig::build(capture, &rig_cfg).map_err(boxed)?;
+            write_all(&output, &rig, capture, &export, overwrite).map_err(boxed)
         })
         .map_err(|e| to_py(&e))
     }
@@ -289,13 +294,13 @@ fn capture(
 ) -> PyResult<Capture> {
     py.detach(|| {
         let mut settings = match &config {
-            Some(file) => gaitcap::config::read(file)?,
+            Some(file) => gaitcap::config::read(file).map_err(boxed)?,
             None => PipelineConfig::default(),
         };
         if let Some(h) = height_m {
             settings.height_m = h;
         }
-        gaitcap::capture(&path, &CaptureOptions { settings, fps })
+        gaitcap::capture(&path, &CaptureOptions { settings, fps }).map_err(boxed)
     })
     .map(|inner| Capture { inner })
     .map_err(|e| to_py(&e))
@@ -304,7 +309,7 @@ fn capture(
 /// Reads a `capture.json` (or a `truth.json`) written by gaitcap.
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf) -> PyResult<Capture> {
-    py.detach(|| gaitcap::capture::Capture::read(&path).map_err(Error::from))
+    py.detach(|| gaitcap::capture::Capture::read(&path).map_err(boxed))
         .map(|inner| Capture { inner })
         .map_err(|e| to_py(&e))
 }
