@@ -95,8 +95,11 @@ impl Error {
                 ReportError::Draw(_) => ErrorKind::Other,
             },
             #[cfg(feature = "cli")]
+            Error::Batch(BatchError::Output(_)) => ErrorKind::Output,
+            #[cfg(feature = "cli")]
             Error::Batch(_) => ErrorKind::Other,
-            Error::Config(_) | Error::Rig(_) | Error::Synth(_) => ErrorKind::Other,
+            Error::Synth(s) => synth_kind(s),
+            Error::Config(_) | Error::Rig(_) => ErrorKind::Other,
         }
     }
 }
@@ -142,6 +145,17 @@ fn retarget_kind(r: &RetargetError) -> ErrorKind {
     }
 }
 
+fn synth_kind(s: &SynthError) -> ErrorKind {
+    match s {
+        SynthError::Output(_) => ErrorKind::Output,
+        SynthError::Encode { source, .. } => {
+            writer_kind(matches!(source, image::ImageError::IoError(_)))
+        }
+        SynthError::Take(_) => ErrorKind::BadInput,
+        SynthError::Config(_) | SynthError::Json(_) | SynthError::Motion(_) => ErrorKind::Other,
+    }
+}
+
 /// Writers report a failing `std::io` write as their own `Io` variant: that is an output failure.
 fn writer_kind(io: bool) -> ErrorKind {
     if io {
@@ -168,5 +182,12 @@ mod tests {
         assert_eq!(Error::from(nw).kind(), ErrorKind::NoWalker);
         let full = ExportError::Bvh(BvhError::Io(std::io::Error::other("disk full")));
         assert_eq!(Error::from(full).kind(), ErrorKind::Output);
+        let synth = SynthError::Output(OutputError::Exists { path: "s".into() });
+        assert_eq!(Error::from(synth).kind(), ErrorKind::Output);
+        #[cfg(feature = "cli")]
+        {
+            let batch = BatchError::Output(OutputError::Exists { path: "b".into() });
+            assert_eq!(Error::from(batch).kind(), ErrorKind::Output);
+        }
     }
 }

@@ -613,6 +613,54 @@ fn an_unwritable_output_folder_is_refused_before_any_work() {
     }
 }
 
+#[test]
+fn synth_and_batch_write_failures_exit_with_the_output_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = small_frames(&dir.path().join("frames"));
+    // A parent that is a regular file cannot hold a folder or a file, for root too.
+    let file = dir.path().join("not a folder");
+    std::fs::write(&file, b"x").unwrap();
+    let synth_out = file.join("walker");
+    let summary = file.join("summary.csv");
+    let batch_out = dir.path().join("batch");
+    let cases: [(&str, Vec<&OsStr>, &Path); 2] = [
+        (
+            "synth",
+            vec![
+                "synth".as_ref(),
+                "--size".as_ref(),
+                SIZE.as_ref(),
+                "--frames".as_ref(),
+                "8".as_ref(),
+                "-o".as_ref(),
+                synth_out.as_os_str(),
+            ],
+            &synth_out,
+        ),
+        (
+            "batch summary",
+            vec![
+                "capture".as_ref(),
+                frames.as_os_str(),
+                "--batch".as_ref(),
+                "-o".as_ref(),
+                batch_out.as_os_str(),
+                "--summary".as_ref(),
+                summary.as_os_str(),
+            ],
+            &summary,
+        ),
+    ];
+    for (what, args, target) in cases {
+        let r = run(&args);
+        let err = stderr(&r);
+        assert_eq!(r.status.code(), Some(OUTPUT), "{what}: {err}");
+        assert!(err.contains(file.to_str().unwrap()), "{what}: {err}");
+        assert!(!target.exists(), "{what}");
+    }
+    assert!(!batch_out.exists(), "the batch stopped before any work");
+}
+
 /// Runs `gaitcap args...` with the largest file it may write limited to `bytes` (RLIMIT_FSIZE, set by
 /// util-linux `prlimit`) and SIGXFSZ ignored (by the shell's `trap`), so the write that crosses the limit
 /// fails with EFBIG, as on a full disk. Both settings are inherited across `exec`.

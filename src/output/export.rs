@@ -241,8 +241,12 @@ fn usd_points(points: &[glam::DVec3]) -> String {
 fn contours_usda(rig: &Rig, capture: &Capture) -> String {
     let half_hips = 0.5
         * f64::from(
-            rig.skeleton.joints()[crate::rig::joints::LEG_R].offset_m.z
-                - rig.skeleton.joints()[crate::rig::joints::LEG_L].offset_m.z,
+            rig.skeleton.joints()[crate::rig::joints::LEG_R.index()]
+                .offset_m
+                .z
+                - rig.skeleton.joints()[crate::rig::joints::LEG_L.index()]
+                    .offset_m
+                    .z,
         );
     let fps = capture.source.fps;
     let (first, last) = (
@@ -289,14 +293,7 @@ fn contours_usda(rig: &Rig, capture: &Capture) -> String {
 /// gap, per-joint confidence of the measured joints, and the gait events at that frame.
 fn bvh_csv(rig: &Rig, contiguous: &crate::exporters::Motion) -> String {
     let joints = rig.skeleton.joints();
-    let measured: Vec<usize> = rig.motion.extras["measured_joints"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|n| n.as_str().and_then(|n| rig.skeleton.find(n)))
-                .collect()
-        })
-        .unwrap_or_default();
+    let measured: Vec<usize> = rig.measured_joints.iter().map(|j| j.index()).collect();
     let mut s = String::from("bvh_frame,source_frame,time_s,filled");
     for &j in &measured {
         let _ = write!(s, ",confidence_{}", joints[j].name);

@@ -30,6 +30,7 @@ use crate::model::normative::NormativeCurves;
 use crate::output::{write_bytes_atomic, OutputError};
 use crate::report::draw::Rgb;
 use crate::report::overlay::draw_frame;
+use crate::rig::RigConfig;
 
 /// Thumbnails wider than this are scaled down (pixels).
 const THUMB_MAX_WIDTH: u32 = 480;
@@ -277,11 +278,16 @@ fn stat(out: &mut String, value: &str, key: &str) {
     );
 }
 
-/// Builds the page for `capture` with key-frame overlays from `frames` (the source frame folder or video).
+/// Builds the page for `capture` with key-frame overlays from `frames` (the source frame folder or video);
+/// the exports' reprojection is measured on the rig `rig_cfg` builds.
 ///
 /// # Errors
 /// If the frames cannot be read or do not match the capture, or a plot or image cannot be encoded.
-pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
+pub fn render(
+    capture: &Capture,
+    frames: &Path,
+    rig_cfg: &RigConfig,
+) -> Result<String, ReportError> {
     let norm = NormativeCurves::embedded();
     let events = events::detect(capture);
     let cycles = cycles(capture, &events);
@@ -290,7 +296,7 @@ pub fn render(capture: &Capture, frames: &Path) -> Result<String, ReportError> {
     head(&mut h, capture, frames);
     gait_section(&mut h, capture, &events);
     warnings_section(&mut h, capture);
-    reprojection_section(&mut h, capture);
+    reprojection_section(&mut h, capture, rig_cfg);
     chart_sections(&mut h, capture, &events, (&cycles, &norm, offset))?;
     frames_section(&mut h, capture, &events, frames)?;
     let _ = write!(
@@ -403,10 +409,10 @@ fn warnings_section(h: &mut String, capture: &Capture) {
 }
 
 /// The exports' reprojection accuracy.
-fn reprojection_section(h: &mut String, capture: &Capture) {
+fn reprojection_section(h: &mut String, capture: &Capture, rig_cfg: &RigConfig) {
     // Reprojection.
     h.push_str("<section id=\"reprojection\"><h2>Reprojection accuracy of the exports</h2>");
-    match reprojection(capture) {
+    match reprojection(capture, rig_cfg) {
         Ok(errs) => {
             let worst = errs.iter().map(|e| e.max_px).fold(0.0, f64::max);
             let (cls, word) = if worst <= REPROJECTION_OK_PX {
@@ -531,8 +537,13 @@ fn frames_section(
 ///
 /// # Errors
 /// As [`render`], or if the file cannot be written.
-pub fn write(path: &Path, capture: &Capture, frames: &Path) -> Result<(), ReportError> {
-    let page = render(capture, frames)?;
+pub fn write(
+    path: &Path,
+    capture: &Capture,
+    frames: &Path,
+    rig_cfg: &RigConfig,
+) -> Result<(), ReportError> {
+    let page = render(capture, frames, rig_cfg)?;
     write_bytes_atomic(path, page.as_bytes())?;
     Ok(())
 }
@@ -562,7 +573,7 @@ mod tests {
     #[test]
     fn forward_kinematic_capture_reprojects_exactly_and_has_cycles() {
         let cap = normative_capture(Direction::LeftToRight, 80, &[]);
-        let errs = reprojection(&cap).unwrap();
+        let errs = reprojection(&cap, &RigConfig::default()).unwrap();
         assert_eq!(errs.len(), 9);
         assert!(errs.iter().all(|e| e.max_px < 0.02), "{errs:?}");
         let ev = events::detect(&cap);

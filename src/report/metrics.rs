@@ -31,12 +31,16 @@ pub struct JointError {
 }
 
 /// The exported rig projected through the exported camera, against the capture's 2-D joints: per joint (pelvis,
-/// then hip, knee, ankle and toe tip of the left and right leg) the max and mean distance in pixels.
+/// then hip, knee, ankle and toe tip of the left and right leg) the max and mean distance in pixels. The
+/// rig is built with `rig_cfg`, the settings the exports were made with.
 ///
 /// # Errors
 /// If the capture cannot be rigged (no frames, no scale).
-pub fn reprojection(capture: &Capture) -> Result<Vec<JointError>, rig::RigError> {
-    let rig = rig::build(capture, &RigConfig::default())?;
+pub fn reprojection(
+    capture: &Capture,
+    rig_cfg: &RigConfig,
+) -> Result<Vec<JointError>, rig::RigError> {
+    let rig = rig::build(capture, rig_cfg)?;
     let names = ["hip", "knee", "ankle", "toe"];
     let mut acc: Vec<(String, f64, f64, usize)> = std::iter::once("pelvis".to_string())
         .chain(
@@ -54,12 +58,13 @@ pub fn reprojection(capture: &Capture) -> Result<Vec<JointError>, rig::RigError>
         let world = rig.skeleton.world_positions(&rig.motion, k);
         let transforms = rig.skeleton.world_transforms(&rig.motion, k);
         let toe_tip = |j: usize| transforms[j].transform_point3(rig.skeleton.tip(j));
-        let mut pairs = vec![(world[joints::PELVIS], rec.pelvis_px)];
+        let mut pairs = vec![(world[joints::PELVIS.index()], rec.pelvis_px)];
         for (base, leg) in [
             (joints::LEG_L, &rec.legs.left),
             (joints::LEG_R, &rec.legs.right),
         ] {
             let j = &leg.joints_px;
+            let base = base.index();
             pairs.extend([
                 (world[base], j.hip),
                 (world[base + 1], j.knee),

@@ -360,7 +360,7 @@ pub fn retarget(
         return Err(RetargetError::NoFrames);
     }
     let t = Transfer::new(source, target, map)?;
-    let scale = t.leg_scale(source, map)?;
+    let scale = t.leg_scale(map)?;
     let (legs, ground_y) = contact::contact_legs(&t, source, map)?;
     let stances = stance_phases(&source.motion);
     let mut report = Report::default();

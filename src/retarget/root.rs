@@ -42,7 +42,7 @@ pub(super) fn source_root(
 ) -> SourceRoot {
     let src = &source.skeleton;
     let frames = source.motion.frame_count();
-    let src_pelvis = src.find("pelvis").expect("our rig has a pelvis");
+    let src_pelvis = crate::rig::joints::PELVIS.index();
     let src_worlds: Vec<Vec<(Quat, Vec3)>> = (0..frames)
         .map(|f| world_of(src, &source.motion, f))
         .collect();

@@ -11,7 +11,7 @@ use glam::{Mat3, Quat, Vec3};
 
 use super::{BoneEnd, MappedBone, ResolvedMap, RetargetError, JOINTS};
 use crate::exporters::{Motion, Skeleton};
-use crate::rig::Rig;
+use crate::rig::{joints, Rig};
 
 /// The rigs aligned and the bones mapped.
 pub(super) struct Transfer {
@@ -85,7 +85,7 @@ impl Transfer {
     ///
     /// # Errors
     /// [`RetargetError::Legs`] when a leg joint is not mapped or the target's legs have no length.
-    pub fn leg_scale(&self, source: &Rig, map: &ResolvedMap) -> Result<f32, RetargetError> {
+    pub fn leg_scale(&self, map: &ResolvedMap) -> Result<f32, RetargetError> {
         let leg_len = |skel_rest: &[Vec3], t: usize, s: usize, f: usize| {
             (skel_rest[s] - skel_rest[t]).length() + (skel_rest[f] - skel_rest[s]).length()
         };
@@ -99,8 +99,17 @@ impl Transfer {
                 need(map, &j("shin"))?,
                 need(map, &j("foot"))?,
             );
-            let si = |n: &str| source.skeleton.find(&j(n)).expect("our rig has legs");
-            src_leg += leg_len(&self.src_rest, si("thigh"), si("shin"), si("foot"));
+            let thigh = if side == "l" {
+                joints::LEG_L
+            } else {
+                joints::LEG_R
+            };
+            src_leg += leg_len(
+                &self.src_rest,
+                thigh.index(),
+                thigh.down(1).index(),
+                thigh.down(2).index(),
+            );
         }
         if tgt_leg <= 1e-6 {
             return Err(RetargetError::Legs("the legs have zero length".into()));

@@ -90,30 +90,62 @@ pub struct Rig {
     /// Root (pelvis) world position per motion frame, metres; with `in_place` the horizontal part of it is
     /// removed from the motion and kept here.
     pub root_curve_m: Vec<Vec3>,
+    /// The joints whose motion is measured from the video (the pelvis and the legs down to the feet); the
+    /// others are at rest or synthesised.
+    pub measured_joints: Vec<JointId>,
+}
+
+/// A joint of the skeleton [`build`] makes: its place in [`Skeleton::joints`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointId(usize);
+
+impl JointId {
+    /// Its index in the skeleton's joints (and in each frame's rotations and confidences).
+    pub const fn index(self) -> usize {
+        self.0
+    }
+
+    /// The joint `k` links down the chain from this one (a chain's joints are stored in order: thigh, shin,
+    /// foot, toe; shoulder, upper arm, forearm, hand).
+    pub const fn down(self, k: usize) -> JointId {
+        JointId(self.0 + k)
+    }
 }
 
 /// Joint indices of the skeleton built by [`build`], for callers that need them.
 pub mod joints {
+    use super::JointId;
+
     /// Root: pelvis (mid-hip).
-    pub const PELVIS: usize = 0;
+    pub const PELVIS: JointId = JointId(0);
     /// Lumbar spine.
-    pub const SPINE: usize = 1;
+    pub const SPINE: JointId = JointId(1);
     /// Chest.
-    pub const CHEST: usize = 2;
+    pub const CHEST: JointId = JointId(2);
     /// Neck base.
-    pub const NECK: usize = 3;
+    pub const NECK: JointId = JointId(3);
     /// Head (skull base).
-    pub const HEAD: usize = 4;
+    pub const HEAD: JointId = JointId(4);
     /// First joint of the left arm chain (shoulder, upper arm, forearm, hand).
-    pub const ARM_L: usize = 5;
+    pub const ARM_L: JointId = JointId(5);
     /// First joint of the right arm chain.
-    pub const ARM_R: usize = 9;
+    pub const ARM_R: JointId = JointId(9);
     /// First joint of the left leg chain (thigh, shin, foot, toe).
-    pub const LEG_L: usize = 13;
+    pub const LEG_L: JointId = JointId(13);
     /// First joint of the right leg chain.
-    pub const LEG_R: usize = 17;
+    pub const LEG_R: JointId = JointId(17);
     /// Number of joints.
     pub const COUNT: usize = 21;
+    /// The joints whose motion is measured: the pelvis, then each leg's thigh, shin and foot.
+    pub const MEASURED: [JointId; 7] = [
+        PELVIS,
+        LEG_L,
+        LEG_L.down(1),
+        LEG_L.down(2),
+        LEG_R,
+        LEG_R.down(1),
+        LEG_R.down(2),
+    ];
 }
 
 /// Heights of the trunk joints above the floor, fractions of stature. Pelvis = hip joint height (Winter
@@ -270,12 +302,13 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
     for f in &frames {
         let pelvis = Quat::from_rotation_y(f.pelvis_rotation_deg.to_radians() as f32);
         let mut r = vec![Quat::IDENTITY; n];
-        r[joints::PELVIS] = pelvis;
+        r[joints::PELVIS.index()] = pelvis;
         let PerLeg { left, right } = f.legs.as_ref();
         let mut c = vec![0.0f32; n];
         let leg_conf = 0.5 * (left.confidence + right.confidence);
-        c[joints::PELVIS] = leg_conf as f32;
+        c[joints::PELVIS.index()] = leg_conf as f32;
         for (base, leg) in [(joints::LEG_L, left), (joints::LEG_R, right)] {
+            let base = base.index();
             r[base] = pelvis.inverse() * rot_z(leg.hip_deg);
             r[base + 1] = rot_z(-leg.knee_deg);
             r[base + 2] = rot_z(leg.ankle_deg - rest_ankle);
@@ -286,6 +319,7 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
         if cfg.arms == Arms::Swing {
             // Each arm swings opposite to the thigh of its own side (the left arm forward with the right leg).
             for (base, leg) in [(joints::ARM_L, left), (joints::ARM_R, right)] {
+                let base = base.index();
                 let swing = -ARM_SWING_PER_THIGH * (leg.hip_deg - hip_mean);
                 r[base + 1] = rot_z(swing);
                 r[base + 2] = rot_z(ELBOW_MEAN_DEG + ELBOW_SWING_PER_THIGH * swing.max(0.0));
@@ -321,6 +355,10 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
             frame_index: e.frame.round() as u32,
         })
         .collect();
+    let measured_names: Vec<&str> = joints::MEASURED
+        .iter()
+        .map(|j| skeleton.joints()[j.index()].name.as_str())
+        .collect();
     let motion = Motion {
         fps: capture.source.fps,
         frame_indices,
@@ -330,7 +368,7 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
         events,
         extras: serde_json::json!({
             "generator": format!("gaitcap {}", env!("CARGO_PKG_VERSION")),
-            "measured_joints": ["pelvis", "thigh_l", "shin_l", "foot_l", "thigh_r", "shin_r", "foot_r"],
+            "measured_joints": measured_names,
             "arms": match cfg.arms { Arms::Rest => "rest (not measured)", Arms::Swing => "synthesised (normative swing, not measured)" },
             "root_motion": if cfg.in_place { "removed (in place); see root curve" } else { "full" },
             "loop": cfg.loop_cycle,
@@ -345,6 +383,7 @@ pub fn build(capture: &Capture, cfg: &RigConfig) -> Result<Rig, RigError> {
         motion,
         camera,
         root_curve_m: root_curve,
+        measured_joints: joints::MEASURED.to_vec(),
     })
 }
 

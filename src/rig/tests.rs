@@ -28,6 +28,7 @@ fn joints_reproject_onto_the_capture_in_both_directions() {
                 (joints::LEG_R, &f.legs.right),
             ] {
                 let j = &leg.joints_px;
+                let base = base.index();
                 for (world, want) in [
                     (w[base], j.hip),
                     (w[base + 1], j.knee),
@@ -38,7 +39,7 @@ fn joints_reproject_onto_the_capture_in_both_directions() {
                     worst = worst.max((got[0] - want[0]).hypot(got[1] - want[1]));
                 }
             }
-            let pelvis = px(rig.camera.project(w[joints::PELVIS]));
+            let pelvis = px(rig.camera.project(w[joints::PELVIS.index()]));
             worst = worst.max((pelvis[0] - f.pelvis_px[0]).hypot(pelvis[1] - f.pelvis_px[1]));
         }
         // f32 world coordinates: a few thousandths of a pixel.
@@ -62,12 +63,12 @@ fn walker_moves_along_plus_x_with_the_right_leg_on_plus_z() {
             first[0].x,
             last[0].x
         );
-        assert!(first[joints::LEG_R].z > 0.0 && first[joints::LEG_L].z < 0.0);
+        assert!(first[joints::LEG_R.index()].z > 0.0 && first[joints::LEG_L.index()].z < 0.0);
         // Feet near the ground plane, head near the top.
         let lowest = first.iter().map(|p| p.y).fold(f32::MAX, f32::min);
         assert!(lowest.abs() < 0.08, "{lowest}");
-        let head_top = rig.skeleton.world_transforms(&rig.motion, 0)[joints::HEAD]
-            .transform_point3(rig.skeleton.tip(joints::HEAD));
+        let head_top = rig.skeleton.world_transforms(&rig.motion, 0)[joints::HEAD.index()]
+            .transform_point3(rig.skeleton.tip(joints::HEAD.index()));
         assert!((head_top.y - 1.75).abs() < 0.1, "{}", head_top.y);
     }
 }
@@ -89,9 +90,9 @@ fn in_place_keeps_the_root_curve_and_arms_swing_is_marked() {
         .unwrap()
         .contains("synthesised"));
     // The arms really move, opposite to the thigh of their side.
-    let arm = |k: usize| rig.motion.frame_rotations(k)[joints::ARM_L + 1];
+    let arm = |k: usize| rig.motion.frame_rotations(k)[joints::ARM_L.down(1).index()];
     assert!(arm(0).angle_between(arm(13)) > 0.1);
-    let l = full.motion.frame_rotations(0)[joints::ARM_L + 1];
+    let l = full.motion.frame_rotations(0)[joints::ARM_L.down(1).index()];
     assert_eq!(l, Quat::IDENTITY, "arms at rest by default");
 }
 
@@ -107,7 +108,7 @@ fn events_and_confidence_are_carried() {
         .count();
     assert!(hs >= 4, "{:?}", rig.motion.events);
     let c = rig.motion.frame_confidence(3).unwrap();
-    assert!((c[joints::LEG_L] - 0.8).abs() < 1e-6 && c[joints::ARM_L] == 0.0);
+    assert!((c[joints::LEG_L.index()] - 0.8).abs() < 1e-6 && c[joints::ARM_L.index()] == 0.0);
 }
 
 #[test]

@@ -239,15 +239,13 @@ pub(crate) fn capture_one(
     let capture = out.capture;
     let json = serde_json::to_vec_pretty(&capture)?;
     write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json).lib()?;
+    // One rig's settings for the exports and the report's measure of them.
+    let rig_cfg = RigConfig {
+        arms: settings.arms,
+        ..RigConfig::default()
+    };
     if !settings.formats.is_empty() {
-        let rig = rig::build(
-            &capture,
-            &RigConfig {
-                arms: settings.arms,
-                ..RigConfig::default()
-            },
-        )
-        .lib()?;
+        let rig = rig::build(&capture, &rig_cfg).lib()?;
         let export = ExportConfig {
             formats: settings.formats.clone(),
             ..ExportConfig::default()
@@ -255,9 +253,14 @@ pub(crate) fn capture_one(
         write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse).lib()?;
     }
     progress("writing report.html".into());
-    crate::report::html::write(&staged.path().join("report.html"), &capture, target.input)
-        .lib()
-        .context("cannot write report.html")?;
+    crate::report::html::write(
+        &staged.path().join("report.html"),
+        &capture,
+        target.input,
+        &rig_cfg,
+    )
+    .lib()
+    .context("cannot write report.html")?;
     let dir = staged.commit().lib()?;
     Ok(Captured {
         capture,

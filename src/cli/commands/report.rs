@@ -8,6 +8,7 @@ use crate::capture::Capture;
 use crate::cli::exit::Lib;
 use crate::output::OutputError;
 use crate::report::html;
+use crate::rig::RigConfig;
 
 /// Arguments of `gaitcap report`.
 #[derive(Debug, clap::Args)]
@@ -39,7 +40,8 @@ pub fn run(args: &Args) -> Result<()> {
         .into());
     }
     let capture = Capture::read(&args.capture).lib()?;
-    html::write(&args.output, &capture, &args.frames)
+    // The default rig, the one `gaitcap export` builds without options.
+    html::write(&args.output, &capture, &args.frames, &RigConfig::default())
         .lib()
         .with_context(|| format!("cannot write the report {}", args.output.display()))?;
     println!("wrote {}", args.output.display());
