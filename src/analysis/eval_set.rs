@@ -26,7 +26,7 @@ use crate::pipeline::{self, PipelineConfig};
 #[derive(Debug, Error)]
 pub enum SetError {
     /// The folder cannot be listed.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Read {
         /// The folder.
         path: String,

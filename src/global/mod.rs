@@ -116,9 +116,9 @@ pub struct GlobalConfig {
     /// distractor with 50 times the walker's edge energy still leaves the walker a candidate).
     pub candidate_min_ratio: f64,
     /// A coarse spectrum peak is a candidate when no bin within this many of it is higher (default 1: every
-    /// local maximum). With 2, a walker moving 2.5 bins (2 px/frame) slower than a brighter second walker in
-    /// the same direction was never a candidate (synthetic seed 30 at 720x576), and the capture followed
-    /// the other walker; weaker spurious maxima are kept out by `candidate_min_ratio` and `max_candidates`.
+    /// local maximum: a wider radius hides a slower walker beside a brighter one moving the same way,
+    /// `docs/method.md` 0.1); weaker spurious maxima are kept out by `candidate_min_ratio` and
+    /// `max_candidates`.
     #[serde(default = "default_peak_radius_bins")]
     pub peak_radius_bins: usize,
     /// Grid points refining each candidate over ±2 coarse velocity bins (default 9, half a bin apart: the
@@ -127,8 +127,8 @@ pub struct GlobalConfig {
     pub refine_grid: usize,
     /// How many times a candidate's grid may move half its width towards a best point at its end before
     /// the candidate is dropped for want of an interior maximum (default 2, so up to 4 bins from the
-    /// coarse peak): in a cluttered synthetic scene (seed 22) the walker's coarse peak lay 1.9 bins from
-    /// its velocity, the grid's best point fell on its end, and every candidate was dropped.
+    /// coarse peak: in clutter a walker's coarse peak can lie almost 2 bins from its velocity, so the grid's
+    /// best point falls on its end, `docs/method.md` 0.1).
     #[serde(default = "default_refine_extensions")]
     pub refine_extensions: usize,
     /// Golden-section steps after the grid, between the best grid point's neighbours (default 10: the

@@ -552,7 +552,7 @@ impl<'a> Model<'a> {
             let hidden = far.then(|| self.occlusion.far_at(pose.phase));
             // The back edges end at the bent knee's inner corner: their points are spread over the edge
             // up to it, so a bent knee puts none inside the leg (which biased the fit towards a straighter
-            // knee in swing: 15-20 deg too little flexion on wide trousers).
+            // knee in swing, `docs/method.md` 0.1).
             let [cut_thigh, cut_shank] =
                 inner_knee_cut(&self.widths, &self.geometry, pose.knee_deg);
             for side in [true, false] {

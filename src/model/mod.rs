@@ -415,7 +415,7 @@ pub fn estimate_with_evidence(
     // Leg widths from the unsmoothed edges (cropped while the first fit runs), then a refinement with the
     // measured widths. The first fit only places the Hough bands (the segment axes), so it leaves the knee's
     // timing alone: fitted there with the bare-leg prior widths it moved the bands on wide trousers and made
-    // their widths worse (hip +13 %, knee below -16 % on one synthetic scene), and it costs score calls.
+    // their widths worse (`docs/method.md` 0.1), and it costs score calls.
     let first_cfg = FitConfig {
         knee_timing: false,
         knee_swing: false,

@@ -33,7 +33,7 @@ const LEG_FRACTION: f64 = 0.245 + 0.246;
 #[derive(Debug, Error)]
 pub enum MotionError {
     /// The file cannot be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Read {
         /// The file.
         path: String,
@@ -41,7 +41,7 @@ pub enum MotionError {
         source: std::io::Error,
     },
     /// The file is not a BVH the reader accepts.
-    #[error("{path}: {source}")]
+    #[error("{path}: not a BVH take gaitcap reads")]
     Bvh {
         /// The file.
         path: String,
