@@ -135,17 +135,9 @@ pub fn refit(
     (fit, cfg): (&FitConfig, &RefitConfig),
 ) -> GaitParams {
     let period = model.track.period_frames;
-    let params = [
-        Param::HeelStrike,
-        Param::Period,
-        Param::HipOffset,
-        Param::HipScale,
-        Param::KneeOffset,
-        Param::KneeScale,
-        Param::AnkleOffset,
-        Param::AnkleScale,
-        Param::KneeSwing,
-    ];
+    let mut params = vec![Param::HeelStrike, Param::Period];
+    params.extend(Param::JOINTS);
+    params.push(Param::KneeSwing);
     let mut steps = cfg.steps().list(&params, period, model.track.height_px);
     let clamp = |q: &mut GaitParams| {
         clamp_period_and_swing(q, fit, period);

@@ -500,6 +500,20 @@ pub enum GlobalError {
     },
 }
 
+/// The first of `settings` (name, value) that is not a positive finite number, as an error.
+pub(crate) fn check_positive(settings: &[(&'static str, f64)]) -> Result<(), GlobalError> {
+    for &(name, value) in settings {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(GlobalError::BadConfig {
+                name,
+                value,
+                reason: "it must be a positive number",
+            });
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
     let positive = [
         ("min_speed_heights_per_s", c.min_speed_heights_per_s),
@@ -511,15 +525,7 @@ pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
         ("step_period_s.1", c.step_period_s.1),
         ("leg_region.outer", c.leg_region.outer),
     ];
-    for (name, value) in positive {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(GlobalError::BadConfig {
-                name,
-                value,
-                reason: "it must be a positive number",
-            });
-        }
-    }
+    check_positive(&positive)?;
     if c.max_speed_heights_per_s <= c.min_speed_heights_per_s {
         return Err(GlobalError::BadConfig {
             name: "max_speed_heights_per_s",

@@ -114,15 +114,7 @@ impl ShapeConfig {
             ("shape.template.head_aspect", t.head_aspect),
             ("shape.template.anchor_step", t.anchor_step),
         ];
-        for (name, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(GlobalError::BadConfig {
-                    name,
-                    value,
-                    reason: "it must be a positive number",
-                });
-            }
-        }
+        super::check_positive(&positive)?;
         let counts = [
             ("shape.body.iterations", b.iterations, 1),
             ("shape.body.row_gap_per_rows", b.row_gap_per_rows, 1),

@@ -188,6 +188,18 @@ pub enum Param {
     KneeSwing,
 }
 
+impl Param {
+    /// The joints' offsets and amplitude scales, hip to ankle: the parameters every descent adjusts.
+    pub const JOINTS: [Param; 6] = [
+        Param::HipOffset,
+        Param::HipScale,
+        Param::KneeOffset,
+        Param::KneeScale,
+        Param::AnkleOffset,
+        Param::AnkleScale,
+    ];
+}
+
 impl GaitParams {
     /// These parameters with `param` changed by `d` (not clamped).
     pub fn nudged(mut self, param: Param, d: f64) -> Self {
@@ -801,13 +813,8 @@ pub fn refine(
         Param::Period,
         Param::PelvisX,
         Param::PelvisY,
-        Param::HipOffset,
-        Param::HipScale,
-        Param::KneeOffset,
-        Param::KneeScale,
-        Param::AnkleOffset,
-        Param::AnkleScale,
     ];
+    params.extend(Param::JOINTS);
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
         params.push(Param::KneeShift);
