@@ -188,6 +188,18 @@ pub enum Param {
     KneeSwing,
 }
 
+impl Param {
+    /// The joints' offsets and amplitude scales, hip to ankle: the parameters every descent adjusts.
+    pub const JOINTS: [Param; 6] = [
+        Param::HipOffset,
+        Param::HipScale,
+        Param::KneeOffset,
+        Param::KneeScale,
+        Param::AnkleOffset,
+        Param::AnkleScale,
+    ];
+}
+
 impl GaitParams {
     /// These parameters with `param` changed by `d` (not clamped).
     pub fn nudged(mut self, param: Param, d: f64) -> Self {
@@ -556,7 +568,7 @@ impl<'a> Model<'a> {
             let hidden = far.then(|| self.occlusion.far_at(pose.phase));
             // The back edges end at the bent knee's inner corner: their points are spread over the edge
             // up to it, so a bent knee puts none inside the leg (which biased the fit towards a straighter
-            // knee in swing: 15-20 deg too little flexion on wide trousers).
+            // knee in swing, `docs/method.md` 0.1).
             let [cut_thigh, cut_shank] =
                 inner_knee_cut(&self.widths, &self.geometry, pose.knee_deg);
             for side in [true, false] {
@@ -805,13 +817,8 @@ pub fn refine(
         Param::Period,
         Param::PelvisX,
         Param::PelvisY,
-        Param::HipOffset,
-        Param::HipScale,
-        Param::KneeOffset,
-        Param::KneeScale,
-        Param::AnkleOffset,
-        Param::AnkleScale,
     ];
+    params.extend(Param::JOINTS);
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
         params.push(Param::KneeShift);
