@@ -55,7 +55,9 @@ pub use shape::{
     fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
     Ellipse,
 };
-pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
+pub use velocity::{
+    alias_free_spectrum, coarse_candidates, lag_spectrum, locate_1d, Coarse, Projections,
+};
 
 use crate::body::Direction;
 use crate::body::{Proportions, WINTER};
@@ -110,6 +112,13 @@ pub struct GlobalConfig {
     /// Frame lag of the coarse velocity spectrum, seconds (default 0.2 s: long enough for a slow walker to
     /// move a few coarse columns, short enough that the torso looks the same).
     pub lag_s: f64,
+    /// The coarse spectrum is also taken at this fraction of [`Self::lag_s`] (default 0.6: 3 frames to 5
+    /// at 25 fps), and only velocities that peak at both lags are candidates: a striped object (the slats of
+    /// a hand-cart) correlates with itself at every whole number of stripe periods, a comb of false
+    /// velocities that sits elsewhere at another lag, while a real motion peaks at its velocity at both.
+    /// At 1 (or a lag of 1 frame) only the one lag is used.
+    #[serde(default = "default_alias_lag_fraction")]
+    pub alias_lag_fraction: f64,
     /// Largest number of velocity candidates examined with Eq. 1 (default 6).
     pub max_candidates: usize,
     /// Candidates weaker than this fraction of the strongest spectrum peak are ignored (default 0.02: a
@@ -168,6 +177,10 @@ fn default_refine_extensions() -> usize {
     2
 }
 
+fn default_alias_lag_fraction() -> f64 {
+    0.6
+}
+
 fn default_peak_radius_bins() -> usize {
     1
 }
@@ -181,6 +194,7 @@ impl Default for GlobalConfig {
             coarse_height_px: 144,
             coarse_bands: 32,
             lag_s: 0.2,
+            alias_lag_fraction: default_alias_lag_fraction(),
             max_candidates: 6,
             candidate_min_ratio: 0.02,
             peak_radius_bins: default_peak_radius_bins(),
@@ -434,7 +448,7 @@ pub enum GlobalError {
         min_energy: u64,
     },
     /// Motion, but nothing that looks like a walker.
-    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame), below {min_ncc:.2} or at an implausible speed for its size\n\nhint: gaitcap captures a person walking across a side-on view; a person walking towards or away from the camera, or a moving object that is not a person, is not captured")]
+    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame, {best_height_px:.0} px tall), {}\n\nhint: gaitcap captures a person walking across a side-on view; a person walking towards or away from the camera, or a moving object that is not a person, is not captured", rejection(*.best_ncc, *.min_ncc, *.best_plausible))]
     NoWalker {
         /// Candidates examined.
         candidates: usize,
@@ -442,6 +456,10 @@ pub enum GlobalError {
         best_ncc: f64,
         /// Its velocity.
         best_velocity: f64,
+        /// Its height in the accumulation, px.
+        best_height_px: f64,
+        /// Its speed is plausible for its height.
+        best_plausible: bool,
         /// Threshold.
         min_ncc: f64,
     },
@@ -497,12 +515,26 @@ pub enum GlobalError {
     },
 }
 
+/// Why the best-shaped candidate of a [`GlobalError::NoWalker`] was not taken, stated once and true.
+fn rejection(ncc: f64, min_ncc: f64, plausible: bool) -> String {
+    match (ncc < min_ncc, plausible) {
+        (true, true) => format!("below the {min_ncc:.2} a walker needs"),
+        (true, false) => format!(
+            "below the {min_ncc:.2} a walker needs, and at a speed no walker of its height walks"
+        ),
+        (false, _) => format!(
+            "enough for a walker ({min_ncc:.2}), but at a speed no walker of its height walks"
+        ),
+    }
+}
+
 pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
     let positive = [
         ("min_speed_heights_per_s", c.min_speed_heights_per_s),
         ("max_speed_heights_per_s", c.max_speed_heights_per_s),
         ("min_height_fraction", c.min_height_fraction),
         ("lag_s", c.lag_s),
+        ("alias_lag_fraction", c.alias_lag_fraction),
         ("track_reach", c.track_reach),
         ("step_period_s.0", c.step_period_s.0),
         ("step_period_s.1", c.step_period_s.1),

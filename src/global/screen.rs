@@ -11,7 +11,7 @@
 
 use rayon::prelude::*;
 
-use super::velocity::{self, coarse_candidates, lag_spectrum, Coarse, Projections};
+use super::velocity::{self, alias_free_spectrum, coarse_candidates, Coarse, Projections};
 use super::{
     accumulate, downsample, measure_body, remove_row_background, row_spans, scaled, shifted,
     template_score, CandidateStatus, GlobalConfig, GlobalError, GlobalWarning, Span,
@@ -91,6 +91,8 @@ pub(super) fn screen(
             candidates: evals.len(),
             best_ncc: best.map_or(0.0, |e| e.cand.template_ncc),
             best_velocity: best.map_or(0.0, |e| e.cand.velocity_px_per_frame),
+            best_height_px: best.map_or(0.0, |e| e.cand.height_px),
+            best_plausible: best.is_some_and(|e| e.cand.plausible_speed),
             min_ncc: config.min_template_ncc,
         });
     };
@@ -127,7 +129,8 @@ fn coarsen<'a>(
     let (w, h) = (frames[0].width(), frames[0].height());
     let factor = ((h as f64 / config.coarse_height_px as f64).round() as usize).max(1);
     let proj = Projections::new(frames, config.coarse_bands, factor);
-    let spectrum = lag_spectrum(&proj, lag);
+    let short_lag = ((config.alias_lag_fraction * lag as f64).round() as usize).max(1);
+    let spectrum = alias_free_spectrum(&proj, lag, short_lag);
     let v_max = config.max_speed_heights_per_s * h as f64 / fps;
     let v_min = config.min_speed_heights_per_s * config.min_height_fraction * h as f64 / fps;
     let coarse = coarse_candidates(

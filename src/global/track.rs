@@ -67,6 +67,8 @@ pub(super) fn track_walker(
         candidates: screened.evals.len(),
         best_ncc: walker.cand.template_ncc,
         best_velocity: u_coarse,
+        best_height_px: walker.cand.height_px,
+        best_plausible: walker.cand.plausible_speed,
         min_ncc: config.min_template_ncc,
     })?;
     let hh = b1.height();

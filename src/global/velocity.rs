@@ -138,6 +138,37 @@ pub fn lag_spectrum(p: &Projections, lag: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The spectrum of [`lag_spectrum`] at `lag`, kept only where the spectrum at the shorter `short_lag` agrees:
+/// each is scaled to its strongest bin, the short one is resampled at the long one's velocities (shift
+/// `d · short_lag / lag` columns, linear interpolation), and the smaller of the two is kept (at least 0).
+///
+/// A striped or otherwise periodic object (a cart's slats, a fence carried past) correlates with itself at
+/// every shift that moves it by a whole number of periods, so one lag gives a comb of false velocities
+/// `u + k·P/lag` (period `P` px) that can fill every candidate slot and push a real walker out. The comb's
+/// teeth sit elsewhere at another lag, while a real motion peaks at its velocity in both; the minimum keeps
+/// only that. With `short_lag` not below `lag` the plain spectrum is returned.
+pub fn alias_free_spectrum(p: &Projections, lag: usize, short_lag: usize) -> Vec<f64> {
+    let long = lag_spectrum(p, lag);
+    if short_lag == 0 || short_lag >= lag {
+        return long;
+    }
+    let short = lag_spectrum(p, short_lag);
+    let peak = |s: &[f64]| s.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let (m_long, m_short) = (peak(&long), peak(&short));
+    let centre = (long.len() / 2) as f64;
+    let ratio = short_lag as f64 / lag as f64;
+    long.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let j = centre + (i as f64 - centre) * ratio;
+            let (j0, f) = (j.floor() as usize, j.fract());
+            let at = |k: usize| short[k.min(short.len() - 1)];
+            let s = at(j0) * (1.0 - f) + at(j0 + 1) * f;
+            (v / m_long).min(s / m_short).max(0.0)
+        })
+        .collect()
+}
+
 /// A velocity candidate from the coarse spectrum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coarse {
