@@ -113,10 +113,12 @@ pub struct GlobalConfig {
     /// move a few coarse columns, short enough that the torso looks the same).
     pub lag_s: f64,
     /// The coarse spectrum is also taken at this fraction of [`Self::lag_s`] (default 0.6: 3 frames to 5
-    /// at 25 fps), and only velocities that peak at both lags are candidates: a striped object (the slats of
-    /// a hand-cart) correlates with itself at every whole number of stripe periods, a comb of false
-    /// velocities that sits elsewhere at another lag, while a real motion peaks at its velocity at both.
-    /// At 1 (or a lag of 1 frame) only the one lag is used.
+    /// at 25 fps); when the candidates of the one lag hold no walker, those that peak at both lags are
+    /// screened instead: a striped object (the slats of a hand-cart) correlates with itself at every whole
+    /// number of stripe periods, a comb of false velocities that can take every candidate slot and sits
+    /// elsewhere at another lag, while a real motion peaks at its velocity at both. (Not always: two lags'
+    /// minimum can merge two walkers a couple of bins apart, so it is the fallback.) At 1 (or a lag of 1
+    /// frame) only the one lag is used.
     #[serde(default = "default_alias_lag_fraction")]
     pub alias_lag_fraction: f64,
     /// Largest number of velocity candidates examined with Eq. 1 (default 6).
@@ -826,3 +828,33 @@ pub fn benchmark(
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod rejection_tests {
+    use super::GlobalError;
+
+    fn no_walker(best_ncc: f64, best_plausible: bool) -> String {
+        GlobalError::NoWalker {
+            candidates: 6,
+            best_ncc,
+            best_velocity: -10.3,
+            best_height_px: 120.0,
+            best_plausible,
+            min_ncc: 0.25,
+        }
+        .to_string()
+    }
+
+    #[test]
+    fn the_no_walker_message_gives_the_true_reason() {
+        let m = no_walker(0.28, false);
+        assert!(!m.contains("below"), "{m}");
+        assert!(m.contains("0.28 (at -10.30 px/frame, 120 px tall), enough for a walker (0.25), but at a speed no walker of its height walks"), "{m}");
+        let m = no_walker(0.11, true);
+        assert!(
+            m.contains("0.11 (at -10.30 px/frame, 120 px tall), below the 0.25 a walker needs\n"),
+            "{m}"
+        );
+        assert!(no_walker(0.11, false).contains("below the 0.25 a walker needs, and at a speed"));
+    }
+}

@@ -11,7 +11,9 @@
 
 use rayon::prelude::*;
 
-use super::velocity::{self, alias_free_spectrum, coarse_candidates, Coarse, Projections};
+use super::velocity::{
+    self, alias_free_spectrum, coarse_candidates, lag_spectrum, Coarse, Projections,
+};
 use super::{
     accumulate, downsample, measure_body, remove_row_background, row_spans, scaled, shifted,
     template_score, CandidateStatus, GlobalConfig, GlobalError, GlobalWarning, Span,
@@ -50,6 +52,9 @@ impl Screened {
 struct Coarsened<'a> {
     config: &'a GlobalConfig,
     coarse: Vec<Coarse>,
+    /// The candidates that peak at two lags (`alias_free_spectrum`), tried when `coarse` holds no walker;
+    /// empty when there is no shorter lag.
+    alias_free: Vec<Coarse>,
     proj: Projections,
     down: Vec<Plane<f32>>,
     down_spans: Vec<Vec<Span>>,
@@ -72,17 +77,48 @@ pub(super) fn screen(
     config: &GlobalConfig,
     warnings: &mut Vec<GlobalWarning>,
 ) -> Result<Screened, GlobalError> {
-    let c = coarsen(frames, fps, lag, config);
+    let mut c = coarsen(frames, fps, lag, config);
     // The candidates' refinements are independent: run them side by side. Telling candidates apart and
     // scoring their shape needs only a few golden-section steps; the chosen one gets the rest below.
     let screening = config.refine_iterations.min(SCREENING_ITERATIONS);
-    // Each candidate's grid stays where the coarse peak put it; only when that leaves no walker are the
-    // grids let move towards a best point at their end (`GlobalConfig::refine_extensions`), so a coarse peak
-    // a little off the walker's velocity does not lose the walker, and nothing else changes.
-    let (mut searches, mut evals, mut chosen) = screen_with(&c, screening, 0);
-    if chosen.is_none() && config.refine_extensions > 0 {
-        (searches, evals, chosen) = screen_with(&c, screening, config.refine_extensions);
+    let found = screen_all(&c, screening);
+    if found.2.is_some() || c.alias_free.is_empty() {
+        return pick(&c, found, screening, warnings);
     }
+    // No walker among the one-lag candidates: a periodic object's comb of false velocities may have taken
+    // every slot (`GlobalConfig::alias_lag_fraction`); the candidates that peak at both lags get their turn.
+    drop(found);
+    c.coarse = std::mem::take(&mut c.alias_free);
+    let found = screen_all(&c, screening);
+    pick(&c, found, screening, warnings)
+}
+
+/// Every candidate screened: each grid stays where the coarse peak put it; only when that leaves no walker
+/// are the grids let move towards a best point at their end (`GlobalConfig::refine_extensions`), so a coarse
+/// peak a little off the walker's velocity does not lose the walker, and nothing else changes.
+fn screen_all<'a>(
+    c: &'a Coarsened<'_>,
+    screening: usize,
+) -> (Searches<'a>, Vec<Eval>, Option<usize>) {
+    let (mut searches, mut evals, mut chosen) = screen_with(c, screening, 0);
+    if chosen.is_none() && c.config.refine_extensions > 0 {
+        (searches, evals, chosen) = screen_with(c, screening, c.config.refine_extensions);
+    }
+    (searches, evals, chosen)
+}
+
+/// The walker of a screening, its search carried on to the full number of steps, with a warning for each
+/// stronger motion rejected.
+///
+/// # Errors
+/// [`GlobalError::NoWalker`] when no candidate looks like a walker.
+fn pick(
+    c: &Coarsened<'_>,
+    (mut searches, mut evals, chosen): (Searches<'_>, Vec<Eval>, Option<usize>),
+    screening: usize,
+    warnings: &mut Vec<GlobalWarning>,
+) -> Result<Screened, GlobalError> {
+    let config = c.config;
     let Some(ci) = chosen else {
         let best = evals
             .iter()
@@ -130,23 +166,31 @@ fn coarsen<'a>(
     let factor = ((h as f64 / config.coarse_height_px as f64).round() as usize).max(1);
     let proj = Projections::new(frames, config.coarse_bands, factor);
     let short_lag = ((config.alias_lag_fraction * lag as f64).round() as usize).max(1);
-    let spectrum = alias_free_spectrum(&proj, lag, short_lag);
     let v_max = config.max_speed_heights_per_s * h as f64 / fps;
     let v_min = config.min_speed_heights_per_s * config.min_height_fraction * h as f64 / fps;
-    let coarse = coarse_candidates(
-        &spectrum,
-        factor,
-        lag,
-        (v_min, v_max),
-        config.candidate_min_ratio,
-        config.max_candidates,
-        config.peak_radius_bins,
-    );
+    let candidates = |spectrum: &[f64]| {
+        coarse_candidates(
+            spectrum,
+            factor,
+            lag,
+            (v_min, v_max),
+            config.candidate_min_ratio,
+            config.max_candidates,
+            config.peak_radius_bins,
+        )
+    };
+    let coarse = candidates(&lag_spectrum(&proj, lag));
+    let alias_free = if short_lag < lag {
+        candidates(&alias_free_spectrum(&proj, lag, short_lag))
+    } else {
+        Vec::new()
+    };
     let down: Vec<Plane<f32>> = frames.par_iter().map(|f| downsample(f, factor)).collect();
     let down_spans: Vec<Vec<Span>> = down.par_iter().map(row_spans).collect();
     Coarsened {
         config,
         coarse,
+        alias_free,
         proj,
         down,
         down_spans,

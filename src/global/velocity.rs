@@ -465,6 +465,45 @@ mod tests {
             .collect()
     }
 
+    /// Frames of a plain bar moving at `u` and a striped bar (slats `period` px apart) moving at `u_slats`.
+    fn bar_and_slats(n: usize, u: f64, u_slats: f64, period: usize, w: usize) -> Vec<Plane<u8>> {
+        (0..n)
+            .map(|t| {
+                let mut p = Plane::<u8>::new(w, 32);
+                let (xb, xs) = (40.0 + u * t as f64, 300.0 + u_slats * t as f64);
+                for (y, row) in p.rows_mut().enumerate() {
+                    for (x, v) in row.iter_mut().enumerate() {
+                        let (db, ds) = (x as f64 - xb, x as f64 - xs);
+                        if y < 16 && (0.0..10.0).contains(&db) {
+                            *v = 120;
+                        }
+                        if y >= 16 && (0.0..120.0).contains(&ds) && (ds as usize % period) < 2 {
+                            *v = 250;
+                        }
+                    }
+                }
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn slats_give_false_velocities_at_one_lag_but_not_at_two() {
+        // Slats 10 px apart at -3 px/frame: at lag 5 they also correlate at shifts of -15 + 10k px, i.e.
+        // -3 + 2k px/frame, a comb of peaks stronger than the faint bar at +2 px/frame.
+        let (u, u_slats) = (2.0, -3.0);
+        let frames = bar_and_slats(40, u, u_slats, 10, 480);
+        let p = Projections::new(&frames, 4, 1);
+        let near = |c: &[Coarse], v: f64| c.iter().any(|k| (k.velocity - v).abs() < 0.3);
+        let one = coarse_candidates(&lag_spectrum(&p, 5), 1, 5, (0.5, 8.0), 0.02, 3, 1);
+        assert!(
+            !near(&one, u),
+            "the bar was a candidate at one lag: {one:?}"
+        );
+        let two = coarse_candidates(&alias_free_spectrum(&p, 5, 3), 1, 5, (0.5, 8.0), 0.02, 3, 1);
+        assert!(near(&two, u) && near(&two, u_slats), "{two:?}");
+    }
+
     #[test]
     fn coarse_spectrum_and_refinement_find_the_velocity() {
         let frames = moving_bars(40, 2.3, 160);
