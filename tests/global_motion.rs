@@ -276,8 +276,10 @@ fn walkers_near_a_stronger_peak_are_still_found() {
     // Seed 22 with the 2-bin peaks of before: found only through the moving grids.
     let (v, h) = with_config(&seed22, &wide_peaks).unwrap();
     assert!(v <= 0.01 && h <= 0.03, "seed 22, 2-bin peaks: {v} {h}");
+    // Without the moving grids (and without the two-lag fallback, which also finds it) it is lost.
     let fixed = GlobalConfig {
         refine_extensions: 0,
+        alias_lag_fraction: 1.0,
         ..wide_peaks.clone()
     };
     assert!(with_config(&seed22, &fixed).is_err());
