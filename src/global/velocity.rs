@@ -138,6 +138,37 @@ pub fn lag_spectrum(p: &Projections, lag: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The spectrum of [`lag_spectrum`] at `lag`, kept only where the spectrum at the shorter `short_lag` agrees:
+/// each is scaled to its strongest bin, the short one is resampled at the long one's velocities (shift
+/// `d · short_lag / lag` columns, linear interpolation), and the smaller of the two is kept (at least 0).
+///
+/// A striped or otherwise periodic object (a cart's slats, a fence carried past) correlates with itself at
+/// every shift that moves it by a whole number of periods, so one lag gives a comb of false velocities
+/// `u + k·P/lag` (period `P` px) that can fill every candidate slot and push a real walker out. The comb's
+/// teeth sit elsewhere at another lag, while a real motion peaks at its velocity in both; the minimum keeps
+/// only that. With `short_lag` not below `lag` the plain spectrum is returned.
+pub fn alias_free_spectrum(p: &Projections, lag: usize, short_lag: usize) -> Vec<f64> {
+    let long = lag_spectrum(p, lag);
+    if short_lag == 0 || short_lag >= lag {
+        return long;
+    }
+    let short = lag_spectrum(p, short_lag);
+    let peak = |s: &[f64]| s.iter().copied().fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let (m_long, m_short) = (peak(&long), peak(&short));
+    let centre = (long.len() / 2) as f64;
+    let ratio = short_lag as f64 / lag as f64;
+    long.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let j = centre + (i as f64 - centre) * ratio;
+            let (j0, f) = (j.floor() as usize, j.fract());
+            let at = |k: usize| short[k.min(short.len() - 1)];
+            let s = at(j0) * (1.0 - f) + at(j0 + 1) * f;
+            (v / m_long).min(s / m_short).max(0.0)
+        })
+        .collect()
+}
+
 /// A velocity candidate from the coarse spectrum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coarse {
@@ -432,6 +463,45 @@ mod tests {
                 p
             })
             .collect()
+    }
+
+    /// Frames of a plain bar moving at `u` and a striped bar (slats `period` px apart) moving at `u_slats`.
+    fn bar_and_slats(n: usize, u: f64, u_slats: f64, period: usize, w: usize) -> Vec<Plane<u8>> {
+        (0..n)
+            .map(|t| {
+                let mut p = Plane::<u8>::new(w, 32);
+                let (xb, xs) = (40.0 + u * t as f64, 300.0 + u_slats * t as f64);
+                for (y, row) in p.rows_mut().enumerate() {
+                    for (x, v) in row.iter_mut().enumerate() {
+                        let (db, ds) = (x as f64 - xb, x as f64 - xs);
+                        if y < 16 && (0.0..10.0).contains(&db) {
+                            *v = 120;
+                        }
+                        if y >= 16 && (0.0..120.0).contains(&ds) && (ds as usize % period) < 2 {
+                            *v = 250;
+                        }
+                    }
+                }
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn slats_give_false_velocities_at_one_lag_but_not_at_two() {
+        // Slats 10 px apart at -3 px/frame: at lag 5 they also correlate at shifts of -15 + 10k px, i.e.
+        // -3 + 2k px/frame, a comb of peaks stronger than the faint bar at +2 px/frame.
+        let (u, u_slats) = (2.0, -3.0);
+        let frames = bar_and_slats(40, u, u_slats, 10, 480);
+        let p = Projections::new(&frames, 4, 1);
+        let near = |c: &[Coarse], v: f64| c.iter().any(|k| (k.velocity - v).abs() < 0.3);
+        let one = coarse_candidates(&lag_spectrum(&p, 5), 1, 5, (0.5, 8.0), 0.02, 3, 1);
+        assert!(
+            !near(&one, u),
+            "the bar was a candidate at one lag: {one:?}"
+        );
+        let two = coarse_candidates(&alias_free_spectrum(&p, 5, 3), 1, 5, (0.5, 8.0), 0.02, 3, 1);
+        assert!(near(&two, u) && near(&two, u_slats), "{two:?}");
     }
 
     #[test]
