@@ -1,5 +1,11 @@
 //! The whole extraction, frames to capture: pre-processing, global motion, the gait model, contours (two
 //! passes with the skeletal re-estimation between them) and the capture assembly.
+//!
+//! A frame at least twice [`WorkingConfig::search_height_px`] tall (1080p, 4K) is captured at a working
+//! resolution ([`crate::io::working`]): the walker is found in a coarse, reduced decode, then the input is
+//! decoded again cropped to the walker's path and reduced by an integer factor to a walker of
+//! [`WorkingConfig::target_height_px`]-2x that, every stage runs there, and the capture is mapped back to source
+//! pixels exactly ([`crate::capture::source`]).
 
 use std::path::Path;
 
@@ -15,7 +21,8 @@ use crate::contour::reestimate::{combine, refit, FinalLeg};
 use crate::contour::track::{track, TrackConfig, TrackInput};
 use crate::contour::{self, ContourConfig, ContourFrame, ContourInput};
 use crate::global::{self, GlobalConfig, GlobalError, GlobalMotion};
-use crate::io::{InputConfig, Sequence};
+use crate::io::working::{self, Reduction, SearchResult, WorkingConfig};
+use crate::io::{InputConfig, Sequence, SequenceInfo};
 use crate::model::fit::{Model, RigidFit, RigidFrame};
 use crate::model::normative::NormativeCurves;
 use crate::model::{self, GaitFit, ModelConfig, ModelError};
@@ -41,6 +48,8 @@ pub struct PipelineConfig {
     pub contour: ContourConfig,
     /// Per-frame pose tracking between the model and the contours.
     pub track: TrackConfig,
+    /// The working resolution of large frames.
+    pub working: WorkingConfig,
 }
 
 /// Default walker height when none is given (`docs/conventions.md`).
@@ -55,6 +64,7 @@ impl Default for PipelineConfig {
             model: ModelConfig::default(),
             contour: ContourConfig::default(),
             track: TrackConfig::default(),
+            working: WorkingConfig::default(),
         }
     }
 }
@@ -90,6 +100,28 @@ impl PipelineConfig {
                 return Err(range(key, value, "it must be a positive number of seconds"));
             }
         }
+        let w = &self.working;
+        if !(w.target_height_px.is_finite() && w.target_height_px >= 50.0) {
+            return Err(range(
+                "working.target_height_px",
+                w.target_height_px,
+                "it must be at least 50 pixels",
+            ));
+        }
+        if w.search_height_px < 100 {
+            return Err(range(
+                "working.search_height_px",
+                w.search_height_px as f64,
+                "it must be at least 100 pixels",
+            ));
+        }
+        if !(w.margin.is_finite() && (0.0..=2.0).contains(&w.margin)) {
+            return Err(range(
+                "working.margin",
+                w.margin,
+                "it must be a fraction of the walker's height, 0-2",
+            ));
+        }
         if let Err(GlobalError::BadConfig {
             name,
             value,
@@ -122,6 +154,10 @@ pub enum PipelineError {
 /// A pipeline stage, for progress reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
+    /// The coarse walker search that sets a large input's working resolution.
+    Search,
+    /// Decoding a large input at its working resolution.
+    Decode,
     /// Moving edges.
     Preprocess,
     /// Global motion.
@@ -140,6 +176,8 @@ impl Stage {
     /// A short label.
     pub fn label(self) -> &'static str {
         match self {
+            Stage::Search => "walker search",
+            Stage::Decode => "working decode",
             Stage::Preprocess => "moving edges",
             Stage::Global => "global motion",
             Stage::Model => "gait model",
@@ -209,15 +247,91 @@ pub fn capture_with(
     options: &CaptureOptions,
     progress: &mut dyn FnMut(Stage),
 ) -> Result<Outputs, crate::Error> {
-    options.settings.validate()?;
-    let seq = crate::io::open(
-        input,
-        &InputConfig {
-            fps: options.fps,
-            keep_colour: false,
-        },
-    )?;
-    Ok(run(&seq, &options.settings, progress)?)
+    let cfg = &options.settings;
+    cfg.validate()?;
+    let config = InputConfig {
+        fps: options.fps,
+        keep_colour: false,
+    };
+    let source = crate::io::probe(input, &config)?;
+    if let Some(coarse) = working::search_reduction(source.width, source.height, &cfg.working) {
+        progress(Stage::Search);
+        if let Some(work) = working_reduction(input, &config, &source, &coarse, cfg)? {
+            progress(Stage::Decode);
+            let seq = crate::io::open_reduced(input, &config, &work)?;
+            let mut out = run(&seq, cfg, progress)?;
+            let warnings = source_warnings(&out.global, &work, &cfg.global);
+            crate::capture::source::to_source(&mut out.capture, &work, &source, warnings);
+            return Ok(out);
+        }
+    }
+    let seq = crate::io::open(input, &config)?;
+    Ok(run(&seq, cfg, progress)?)
+}
+
+/// The working reduction of a large input: the walker found in the `coarse` decode, its path cropped and
+/// reduced to its working height. `None` when that is the whole frame at full resolution, or when the
+/// coarse search finds no walker (then the full resolution decides, and says why if it finds none either).
+fn working_reduction(
+    input: &Path,
+    config: &InputConfig,
+    source: &SequenceInfo,
+    coarse: &Reduction,
+    cfg: &PipelineConfig,
+) -> Result<Option<Reduction>, crate::Error> {
+    let small = crate::io::open_reduced(input, config, coarse)?;
+    let Ok(edges) = preprocess::moving_edges(&small, &cfg.preprocess) else {
+        return Ok(None);
+    };
+    let Ok(global) = global::estimate(&edges, &cfg.global) else {
+        return Ok(None);
+    };
+    let (w, h) = (small.info.width as f64, small.info.height as f64);
+    let extent = global
+        .per_frame
+        .iter()
+        .map(|f| f.bbox_px)
+        .filter(|b| b[2] > 0.0 && b[0] < w && b[3] > 0.0 && b[1] < h)
+        .fold(None, |acc: Option<[f64; 4]>, b| {
+            let b = [b[0].max(0.0), b[1].max(0.0), b[2].min(w), b[3].min(h)];
+            Some(acc.map_or(b, |a| {
+                [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+            }))
+        });
+    let Some(extent_px) = extent else {
+        return Ok(None);
+    };
+    let search = SearchResult {
+        height_px: global.height_px,
+        extent_px,
+    };
+    let work = working::working_reduction(source.width, source.height, coarse, &search, &cfg.working);
+    Ok((!work.is_identity(source.width, source.height)).then_some(work))
+}
+
+/// The capture's warnings with their pixel figures in source pixels.
+fn source_warnings(global: &GlobalMotion, r: &Reduction, cfg: &GlobalConfig) -> Vec<String> {
+    let mut g = global.clone();
+    let k = |v: &mut f64| *v = r.length_to_source(*v);
+    k(&mut g.velocity_px_per_frame);
+    for c in &mut g.quality.candidates {
+        k(&mut c.velocity_px_per_frame);
+        k(&mut c.height_px);
+    }
+    for w in &mut g.warnings {
+        match w {
+            global::GlobalWarning::DistractorRejected {
+                velocity_px_per_frame,
+                ..
+            } => k(velocity_px_per_frame),
+            global::GlobalWarning::DefaultOscillation { amplitude_px, .. } => k(amplitude_px),
+            _ => {}
+        }
+    }
+    crate::capture::assemble::warnings(&g, cfg)
+        .iter()
+        .map(ToString::to_string)
+        .collect()
 }
 
 /// Runs the whole extraction on a sequence, calling `progress` as each stage starts.

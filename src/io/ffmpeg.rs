@@ -11,6 +11,7 @@ use serde::Deserialize;
 
 use super::{check_size, shown, Frame, InputConfig, IoError, SequenceInfo};
 use crate::io::plane::Plane;
+use crate::io::working::Reduction;
 
 /// What ffprobe says of a video's first video stream.
 #[derive(Clone, Debug, PartialEq)]
@@ -142,12 +143,37 @@ impl VideoStream {
     /// # Errors
     /// If ffmpeg/ffprobe is missing, the video cannot be opened, or its frames exceed the size limit.
     pub fn open(path: &Path, config: &InputConfig) -> Result<Self, IoError> {
+        Self::open_reduced(path, config, None)
+    }
+
+    /// [`Self::open`], with ffmpeg cropping and reducing each frame to gray at `reduction` inside the
+    /// decoder, so full-resolution frames never leave it; [`Self::info`] then gives the reduced size.
+    ///
+    /// # Errors
+    /// As [`Self::open`]; a reduction is gray only.
+    pub fn open_reduced(
+        path: &Path,
+        config: &InputConfig,
+        reduction: Option<&Reduction>,
+    ) -> Result<Self, IoError> {
         let probe = probe_video(path)?;
         check_size(path, probe.width, probe.height)?;
         let pix_fmt = if config.keep_colour { "rgb24" } else { "gray" };
-        let mut child = Command::new("ffmpeg")
-            .args(["-nostdin", "-v", "error", "-i"])
-            .arg(path)
+        let mut command = Command::new("ffmpeg");
+        command.args(["-nostdin", "-v", "error", "-i"]).arg(path);
+        let (mut width, mut height) = (probe.width as usize, probe.height as usize);
+        if let Some(r) = reduction {
+            if config.keep_colour {
+                return Err(IoError::Video {
+                    path: shown(path),
+                    reason: "a reduced decode is gray only".into(),
+                });
+            }
+            // To gray first, so the crop is not held to the chroma grid.
+            command.args(["-vf", &format!("format=gray,{}", r.ffmpeg_filter())]);
+            (width, height) = r.output_size();
+        }
+        let mut child = command
             .args(["-map", "0:v:0", "-f", "rawvideo", "-pix_fmt", pix_fmt, "-"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -165,8 +191,8 @@ impl VideoStream {
         });
         Ok(Self {
             info: SequenceInfo {
-                width: probe.width as usize,
-                height: probe.height as usize,
+                width,
+                height,
                 fps: config.fps.unwrap_or(probe.fps),
                 frames: probe.frames.unwrap_or(0),
                 source: path.to_path_buf(),

@@ -6,6 +6,7 @@
 //! file and the problem.
 
 pub mod plane;
+pub mod working;
 
 mod ffmpeg;
 mod image_dir;
@@ -19,6 +20,7 @@ pub use ffmpeg::{probe_video, VideoInfo};
 pub use image_dir::{list_frames, natural_cmp};
 
 use crate::io::plane::Plane;
+use crate::io::working::Reduction;
 
 /// Image file extensions read from a frame folder (lower case).
 pub const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg"];
@@ -278,13 +280,76 @@ impl Iterator for FrameStream {
 /// # Errors
 /// Any [`IoError`]: the first bad frame stops the read and is named.
 pub fn open(path: &Path, config: &InputConfig) -> Result<Sequence, IoError> {
-    let stream = FrameStream::open(path, config)?;
+    read(FrameStream::open(path, config)?, path, config, None)
+}
+
+/// Size, rate and length of a frame folder or video, without decoding it all.
+///
+/// # Errors
+/// As [`FrameStream::open`].
+pub fn probe(path: &Path, config: &InputConfig) -> Result<SequenceInfo, IoError> {
+    Ok(FrameStream::open(path, config)?.info().clone())
+}
+
+/// Reads a whole sequence cropped and reduced to `reduction` (gray only): a video is reduced by ffmpeg inside
+/// the decoder, a frame folder frame by frame as it is read, so no full-resolution sequence is ever held.
+///
+/// # Errors
+/// As [`open`]; a reduction that does not fit the frames is [`IoError::Video`].
+pub fn open_reduced(
+    path: &Path,
+    config: &InputConfig,
+    reduction: &Reduction,
+) -> Result<Sequence, IoError> {
+    let config = InputConfig {
+        keep_colour: false,
+        ..config.clone()
+    };
+    let stream = FrameStream::open(path, &config)?;
+    let info = stream.info();
+    if reduction.x0 + reduction.width > info.width || reduction.y0 + reduction.height > info.height {
+        return Err(IoError::Video {
+            path: shown(path),
+            reason: format!(
+                "the crop {}x{} at ({}, {}) does not fit the {}x{} frames",
+                reduction.width, reduction.height, reduction.x0, reduction.y0, info.width, info.height
+            ),
+        });
+    }
+    match stream {
+        FrameStream::Video(_) => read(
+            FrameStream::Video(ffmpeg::VideoStream::open_reduced(
+                path,
+                &config,
+                Some(reduction),
+            )?),
+            path,
+            &config,
+            None,
+        ),
+        images => read(images, path, &config, Some(reduction)),
+    }
+}
+
+/// Collects a stream, reducing each gray frame as it arrives when `reduction` is given.
+fn read(
+    stream: FrameStream,
+    path: &Path,
+    config: &InputConfig,
+    reduction: Option<&Reduction>,
+) -> Result<Sequence, IoError> {
     let mut info = stream.info().clone();
+    if let Some(r) = reduction {
+        (info.width, info.height) = r.output_size();
+    }
     let mut gray = Vec::with_capacity(info.frames);
     let mut colour = config.keep_colour.then(Vec::new);
     for frame in stream {
         let frame = frame?;
-        gray.push(frame.gray);
+        gray.push(match reduction {
+            Some(r) => r.apply(&frame.gray),
+            None => frame.gray,
+        });
         if let (Some(c), Some(f)) = (colour.as_mut(), frame.colour) {
             c.push(f);
         }

@@ -14,6 +14,8 @@ use crate::output::Overwrite;
 use crate::pipeline::{self, PipelineConfig, Stage};
 use crate::synth::{self, FrameFormat, SynthConfig};
 
+mod video;
+
 /// Arguments of `gaitcap bench`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -34,8 +36,14 @@ pub struct Args {
     /// (does memory grow linearly with the frames?)
     #[arg(long)]
     pub memory: bool,
-    /// Internal: decode and capture this frame folder and print the process's peak memory in MB (the
-    /// memory scan runs each size in a fresh process, so earlier allocations do not count)
+    /// A video (e.g. a 4K phone clip) to measure as a user runs it: the whole `gaitcap capture` command
+    /// (exports and report included) against ffmpeg decoding it alone, the time of each stage, and the peak
+    /// memory of the capture in a fresh process
+    #[arg(long)]
+    pub video: Option<PathBuf>,
+    /// Internal: capture this frame folder or video as `gaitcap capture` does (working resolution included)
+    /// and print the process's peak memory in MB (the memory scan runs each size in a fresh process, so
+    /// earlier allocations do not count)
     #[arg(long, hide = true)]
     pub peak_of: Option<PathBuf>,
     #[command(flatten)]
@@ -128,9 +136,11 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     if let Some(dir) = &args.peak_of {
-        let seq = io::open(dir, &InputConfig::default()).lib()?;
-        pipeline::run(&seq, &pipe, &mut |_| {})
-            .lib()
+        let options = crate::CaptureOptions {
+            settings: pipe.clone(),
+            fps: None,
+        };
+        crate::capture(dir, &options)
             .with_context(|| format!("cannot capture {}", dir.display()))?;
         println!(
             "{}",
@@ -139,6 +149,17 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     let tmp = tempfile_dir()?;
+    if let Some(video) = &args.video {
+        let row = video::measure(video, args.runs, &pipe, args.settings.config.as_deref(), &tmp);
+        let _ = std::fs::remove_dir_all(&tmp);
+        let row = row?;
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&row)?);
+        } else {
+            video::print(&row);
+        }
+        return Ok(());
+    }
     let cfg = SynthConfig {
         frames: args.frames,
         seed: 3,
@@ -178,23 +199,9 @@ pub fn run(args: &Args) -> Result<()> {
                 &|| {},
             )
             .lib()?;
-            let mut measure = std::process::Command::new(std::env::current_exe()?);
-            measure.arg("bench").arg("--peak-of").arg(&dir);
-            if let Some(file) = &args.settings.config {
-                measure.arg("--config").arg(file);
-            }
-            let out = measure
-                .output()
-                .context("cannot run the memory measurement")?;
-            if !out.status.success() {
-                anyhow::bail!(
-                    "memory measurement of {frames} frames failed: {}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-            }
             memory.push(MemoryRow {
                 frames,
-                peak_memory_mb: String::from_utf8_lossy(&out.stdout).trim().parse().ok(),
+                peak_memory_mb: peak_of(&dir, args.settings.config.as_deref())?,
             });
             let _ = std::fs::remove_dir_all(&dir);
         }
@@ -244,6 +251,26 @@ pub fn run(args: &Args) -> Result<()> {
         println!("peak memory of the whole bench process (renderer included) {p:.0} MB");
     }
     Ok(())
+}
+
+/// Peak memory, MB, of capturing `input` in a fresh `gaitcap bench --peak-of` process.
+fn peak_of(input: &Path, config: Option<&Path>) -> Result<Option<f64>> {
+    let mut measure = std::process::Command::new(std::env::current_exe()?);
+    measure.arg("bench").arg("--peak-of").arg(input);
+    if let Some(file) = config {
+        measure.arg("--config").arg(file);
+    }
+    let out = measure
+        .output()
+        .context("cannot run the memory measurement")?;
+    if !out.status.success() {
+        anyhow::bail!(
+            "memory measurement of {} failed: {}",
+            input.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).trim().parse().ok())
 }
 
 fn tempfile_dir() -> Result<PathBuf> {
