@@ -295,7 +295,12 @@ fn working_reduction(
         .fold(None, |acc: Option<[f64; 4]>, b| {
             let b = [b[0].max(0.0), b[1].max(0.0), b[2].min(w), b[3].min(h)];
             Some(acc.map_or(b, |a| {
-                [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+                [
+                    a[0].min(b[0]),
+                    a[1].min(b[1]),
+                    a[2].max(b[2]),
+                    a[3].max(b[3]),
+                ]
             }))
         });
     let Some(extent_px) = extent else {
@@ -305,7 +310,8 @@ fn working_reduction(
         height_px: global.height_px,
         extent_px,
     };
-    let work = working::working_reduction(source.width, source.height, coarse, &search, &cfg.working);
+    let work =
+        working::working_reduction(source.width, source.height, coarse, &search, &cfg.working);
     Ok((!work.is_identity(source.width, source.height)).then_some(work))
 }
 

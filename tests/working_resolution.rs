@@ -56,10 +56,7 @@ fn an_enlarged_sample_captures_as_the_sample_in_source_pixels() {
         let Some(b) = large.per_frame.iter().find(|b| b.index == a.index) else {
             continue;
         };
-        for (la, lb) in [
-            (&a.legs.left, &b.legs.left),
-            (&a.legs.right, &b.legs.right),
-        ] {
+        for (la, lb) in [(&a.legs.left, &b.legs.left), (&a.legs.right, &b.legs.right)] {
             angle_err.extend([
                 la.hip_deg - lb.hip_deg,
                 la.knee_deg - lb.knee_deg,

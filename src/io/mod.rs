@@ -307,12 +307,18 @@ pub fn open_reduced(
     };
     let stream = FrameStream::open(path, &config)?;
     let info = stream.info();
-    if reduction.x0 + reduction.width > info.width || reduction.y0 + reduction.height > info.height {
+    if reduction.x0 + reduction.width > info.width || reduction.y0 + reduction.height > info.height
+    {
         return Err(IoError::Video {
             path: shown(path),
             reason: format!(
                 "the crop {}x{} at ({}, {}) does not fit the {}x{} frames",
-                reduction.width, reduction.height, reduction.x0, reduction.y0, info.width, info.height
+                reduction.width,
+                reduction.height,
+                reduction.x0,
+                reduction.y0,
+                info.width,
+                info.height
             ),
         });
     }

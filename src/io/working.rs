@@ -258,7 +258,10 @@ mod tests {
         };
         let r = working_reduction(3840, 2160, &coarse, &search, &cfg);
         assert_eq!(r.factor, 3);
-        assert_eq!((r.x0 % 3, r.y0 % 3, r.width % 3, r.height % 3), (0, 0, 0, 0));
+        assert_eq!(
+            (r.x0 % 3, r.y0 % 3, r.width % 3, r.height % 3),
+            (0, 0, 0, 0)
+        );
         let lo = coarse.to_source([100.0, 100.0]);
         let hi = coarse.to_source([500.0, 330.0]);
         assert!(r.x0 as f64 <= lo[0] - 200.0 && r.y0 as f64 <= lo[1] - 200.0);

@@ -150,7 +150,13 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let tmp = tempfile_dir()?;
     if let Some(video) = &args.video {
-        let row = video::measure(video, args.runs, &pipe, args.settings.config.as_deref(), &tmp);
+        let row = video::measure(
+            video,
+            args.runs,
+            &pipe,
+            args.settings.config.as_deref(),
+            &tmp,
+        );
         let _ = std::fs::remove_dir_all(&tmp);
         let row = row?;
         if args.json {

@@ -79,7 +79,11 @@ pub(super) fn measure(
     let out = tmp.join("capture");
     let command_s = best_time(runs, "gaitcap capture", || {
         let mut c = Command::new(&exe);
-        c.arg("capture").arg(video).arg("--output").arg(&out).arg("--force");
+        c.arg("capture")
+            .arg(video)
+            .arg("--output")
+            .arg(&out)
+            .arg("--force");
         if let Some(file) = config {
             c.arg("--config").arg(file);
         }
@@ -127,7 +131,10 @@ pub(super) fn print(r: &VideoRow) {
         "{} ({}x{}, {} frames)",
         r.input, r.width, r.height, r.frames
     );
-    println!("  {:<26} {:>8.2} s  1.00x", "ffmpeg decode alone", r.decode_s);
+    println!(
+        "  {:<26} {:>8.2} s  1.00x",
+        "ffmpeg decode alone", r.decode_s
+    );
     println!(
         "  {:<26} {:>8.2} s  {:.2}x",
         "gaitcap capture (whole)", r.command_s, r.command_over_decode
