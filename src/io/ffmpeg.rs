@@ -24,6 +24,35 @@ pub struct VideoInfo {
     pub fps: f64,
     /// Frame count if the container states it.
     pub frames: Option<usize>,
+    /// How the luma plane can be taken as gray without a full-frame conversion.
+    pub luma: Luma,
+}
+
+/// What a video's first plane is, for a reduced decode that takes it as gray directly (`extractplanes`,
+/// about free) instead of converting every full-size frame (which costs as much as decoding it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Luma {
+    /// Y'CbCr in limited range (16-235): taken and expanded to 0-255 after the reduction, as ffmpeg's own
+    /// conversion to gray expands it.
+    Limited,
+    /// Y'CbCr in full range (`yuvj*` or `color_range=pc`): taken as it is.
+    Full,
+    /// Not Y'CbCr (RGB, gray, palette): converted.
+    Other,
+}
+
+fn luma(pix_fmt: Option<&str>, range: Option<&str>) -> Luma {
+    match pix_fmt {
+        Some(f) if f.starts_with("yuvj") => Luma::Full,
+        Some(f) if f.starts_with("yuv") || f.starts_with("nv") => {
+            if range == Some("pc") {
+                Luma::Full
+            } else {
+                Luma::Limited
+            }
+        }
+        _ => Luma::Other,
+    }
 }
 
 #[derive(Deserialize)]
@@ -39,6 +68,8 @@ struct ProbeStream {
     avg_frame_rate: Option<String>,
     r_frame_rate: Option<String>,
     nb_frames: Option<String>,
+    pix_fmt: Option<String>,
+    color_range: Option<String>,
 }
 
 fn rate(text: Option<&str>) -> Option<f64> {
@@ -85,7 +116,7 @@ pub fn probe_video(path: &Path) -> Result<VideoInfo, IoError> {
             "-select_streams",
             "v:0",
             "-show_entries",
-            "stream=width,height,avg_frame_rate,r_frame_rate,nb_frames",
+            "stream=width,height,avg_frame_rate,r_frame_rate,nb_frames,pix_fmt,color_range",
             "-of",
             "json",
         ])
@@ -121,6 +152,7 @@ pub fn probe_video(path: &Path) -> Result<VideoInfo, IoError> {
         height,
         fps,
         frames: s.nb_frames.and_then(|n| n.parse().ok()),
+        luma: luma(s.pix_fmt.as_deref(), s.color_range.as_deref()),
     })
 }
 
@@ -169,8 +201,17 @@ impl VideoStream {
                     reason: "a reduced decode is gray only".into(),
                 });
             }
-            // To gray first, so the crop is not held to the chroma grid.
-            command.args(["-vf", &format!("format=gray,{}", r.ffmpeg_filter())]);
+            // The luma plane taken as it is, so the crop is not held to the chroma grid and no full-size
+            // frame is converted; limited range expanded on the reduced frame, as `-pix_fmt gray` would.
+            let filter = match probe.luma {
+                Luma::Limited => format!(
+                    "extractplanes=y,{},lut=c0='clip((val-16)*255/219,0,255)'",
+                    r.ffmpeg_filter()
+                ),
+                Luma::Full => format!("extractplanes=y,{}", r.ffmpeg_filter()),
+                Luma::Other => format!("format=gray,{}", r.ffmpeg_filter()),
+            };
+            command.args(["-vf", &filter]);
             (width, height) = r.output_size();
         }
         let mut child = command
@@ -326,5 +367,15 @@ mod tests {
         assert_eq!(rate(Some("0/0")), None);
         assert_eq!(rate(Some("25")), Some(25.0));
         assert_eq!(rate(None), None);
+    }
+
+    #[test]
+    fn luma_ranges_follow_the_pixel_format() {
+        assert_eq!(luma(Some("yuv420p"), None), Luma::Limited);
+        assert_eq!(luma(Some("yuv420p"), Some("tv")), Luma::Limited);
+        assert_eq!(luma(Some("yuv420p"), Some("pc")), Luma::Full);
+        assert_eq!(luma(Some("yuvj420p"), None), Luma::Full);
+        assert_eq!(luma(Some("rgb24"), None), Luma::Other);
+        assert_eq!(luma(None, None), Luma::Other);
     }
 }

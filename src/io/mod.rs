@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-pub use ffmpeg::{probe_video, VideoInfo};
+pub use ffmpeg::{probe_video, Luma, VideoInfo};
 pub use image_dir::{list_frames, natural_cmp};
 
 use crate::io::plane::Plane;
