@@ -51,14 +51,12 @@ pub fn to_source(
     if let Some(Value::Object(widths)) = extras.other.get_mut("leg_widths_px") {
         widths.values_mut().for_each(|v| scale(v, r));
     }
-    if let Some(offset) = extras
+    if let Some(Value::Array(xy)) = extras
         .other
         .get_mut("model")
         .and_then(|m| m.pointer_mut("/params/pelvis_offset_px"))
     {
-        if let Value::Array(xy) = offset {
-            xy.iter_mut().for_each(|v| scale(v, r));
-        }
+        xy.iter_mut().for_each(|v| scale(v, r));
     }
 }
 
