@@ -54,12 +54,21 @@ fn rigid_capture(gait: &GaitFit, truth: &Capture) -> Capture {
     c
 }
 
+/// The model settings for the synthetic walker's body. Its trunk is drawn upright, so its hip joints lie
+/// under the centre of the trunk's outline (`hip_behind_trunk` 0); a real walker's lean puts them behind it,
+/// which is what the default is for.
+fn synthetic_body() -> ModelConfig {
+    let mut m = ModelConfig::default();
+    m.proportions.hip_behind_trunk = 0.0;
+    m
+}
+
 fn run(cfg: &SynthConfig) -> Row {
     let out = synth::render(cfg).unwrap();
     let seq = sequence(cfg, out.gray);
     let edges = preprocess::moving_edges(&seq, &PreprocessConfig::default()).unwrap();
     let global = global::estimate(&edges, &GlobalConfig::default()).unwrap();
-    let gait = model::estimate(&edges, &global, &ModelConfig::default()).unwrap();
+    let gait = model::estimate(&edges, &global, &synthetic_body()).unwrap();
     let truth = &out.truth;
     let drawn = &truth.extras.other["person"]["leg_widths_px"];
     let d = |k: &str| drawn[k].as_f64().unwrap();
