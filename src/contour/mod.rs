@@ -31,8 +31,7 @@ use self::labelling::LabellingConfig;
 use self::reestimate::RefitConfig;
 use crate::body::angles::{segment_angle_deg, wrap_deg};
 use crate::body::body2d::{leg_outline, LegWidths};
-use crate::body::Direction;
-use crate::body::Proportions;
+use crate::body::{Direction, PerLeg, Proportions};
 use crate::model::evidence::FrameEvidence;
 use crate::model::fit::{Leg, LegPose, RigidFrame};
 use crate::model::occlusion::Occlusion;
@@ -114,12 +113,38 @@ pub struct ContourFrame {
     pub right: LegContour,
     /// Upper-body outline (closed).
     pub body: Vec<DVec2>,
-    /// Left leg measured from the contours.
-    pub left_measured: MeasuredLeg,
-    /// Right leg measured from the contours.
-    pub right_measured: MeasuredLeg,
+    /// Each leg measured from the contours (written as the two fields `left_measured` and `right_measured`).
+    #[serde(flatten, with = "measured_fields")]
+    pub measured: PerLeg<MeasuredLeg>,
     /// Snake iterations run.
     pub iterations: usize,
+}
+
+/// [`ContourFrame::measured`] in files: the two fields `left_measured` and `right_measured`.
+mod measured_fields {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::MeasuredLeg;
+    use crate::body::PerLeg;
+
+    #[derive(Serialize, Deserialize)]
+    struct Fields {
+        left_measured: MeasuredLeg,
+        right_measured: MeasuredLeg,
+    }
+
+    pub fn serialize<S: Serializer>(m: &PerLeg<MeasuredLeg>, s: S) -> Result<S::Ok, S::Error> {
+        Fields {
+            left_measured: m.left,
+            right_measured: m.right,
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<PerLeg<MeasuredLeg>, D::Error> {
+        let f = Fields::deserialize(d)?;
+        Ok(PerLeg::new(f.left_measured, f.right_measured))
+    }
 }
 
 /// What the contour stage works from.
@@ -261,8 +286,10 @@ pub fn adapt(input: &ContourInput<'_>, cfg: &ContourConfig) -> Vec<ContourFrame>
             let c = &contours[k];
             ContourFrame {
                 index: f.index,
-                left_measured: measure(Leg::Left, &c[0], &c[1]),
-                right_measured: measure(Leg::Right, &c[2], &c[3]),
+                measured: PerLeg::new(
+                    measure(Leg::Left, &c[0], &c[1]),
+                    measure(Leg::Right, &c[2], &c[3]),
+                ),
                 left: LegContour {
                     front: c[0].clone(),
                     back: c[1].clone(),
@@ -519,5 +546,39 @@ mod tests {
             }
         }
         assert_eq!(ankle_keeping_foot(&pose, -25.0), pose.ankle_deg);
+    }
+
+    /// A contour frame is written with one field per leg's measurement, `left_measured` and
+    /// `right_measured`, after the body outline, and read back as it was.
+    #[test]
+    fn contour_frame_keeps_its_serialized_fields() {
+        let leg = |a: f64| MeasuredLeg {
+            hip_deg: a,
+            knee_deg: a + 1.0,
+            ankle_deg: a + 2.0,
+            visibility: 0.5,
+            support: 0.25,
+        };
+        let frame = ContourFrame {
+            index: 3,
+            left: LegContour {
+                front: vec![DVec2::new(1.0, 2.0)],
+                back: vec![],
+            },
+            right: LegContour::default(),
+            body: vec![DVec2::new(4.0, 5.0)],
+            measured: PerLeg::new(leg(10.0), leg(-20.0)),
+            iterations: 7,
+        };
+        let json = serde_json::to_string(&frame).unwrap();
+        let want = concat!(
+            r#"{"index":3,"left":{"front":[[1.0,2.0]],"back":[]},"right":{"front":[],"back":[]},"#,
+            r#""body":[[4.0,5.0]],"#,
+            r#""left_measured":{"hip_deg":10.0,"knee_deg":11.0,"ankle_deg":12.0,"visibility":0.5,"support":0.25},"#,
+            r#""right_measured":{"hip_deg":-20.0,"knee_deg":-19.0,"ankle_deg":-18.0,"visibility":0.5,"support":0.25},"#,
+            r#""iterations":7}"#
+        );
+        assert_eq!(json, want);
+        assert_eq!(serde_json::from_str::<ContourFrame>(&json).unwrap(), frame);
     }
 }

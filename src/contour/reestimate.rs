@@ -57,8 +57,8 @@ fn misfit(model: &Model<'_>, p: &GaitParams, contours: &[ContourFrame], ankle_we
         .map(|(k, c)| {
             let f = model.pose(p, k);
             [
-                (&f.legs.left, &c.left_measured),
-                (&f.legs.right, &c.right_measured),
+                (&f.legs.left, &c.measured.left),
+                (&f.legs.right, &c.measured.right),
             ]
             .iter()
             .map(|(m, meas)| {
@@ -158,8 +158,8 @@ pub fn combine(model_frames: &[RigidFrame], contours: &[ContourFrame]) -> Vec<Pe
         .zip(contours)
         .map(|(f, c)| {
             PerLeg::new(
-                (&f.legs.left, &c.left_measured),
-                (&f.legs.right, &c.right_measured),
+                (&f.legs.left, &c.measured.left),
+                (&f.legs.right, &c.measured.right),
             )
             .map(|(m, meas)| {
                 let w = confidence(meas);
