@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gaitcap::body::Direction;
+use gaitcap::body::{Direction, Leg};
 use gaitcap::exporters::bvh::{self, BvhOptions, BvhUnits};
 use gaitcap::exporters::gltf::{self, GltfOptions};
 use gaitcap::exporters::{Joint, Motion, Side, Skeleton};
@@ -641,7 +641,7 @@ struct Numbers {
 /// root placed from its feet.
 fn stride_error(src: &Rig, r: &retarget::Retargeted) -> f32 {
     let mut worst = 0.0f32;
-    for (li, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+    for side in [Side::Left, Side::Right] {
         // Footfalls of the stances (by gait event) where both rigs plant the foot.
         let planted = |phases: &[retarget::Stance], s: &retarget::Stance| {
             phases
@@ -656,12 +656,15 @@ fn stride_error(src: &Rig, r: &retarget::Retargeted) -> f32 {
                 b.push(y);
             }
         }
-        let name = ["foot_l", "foot_r"][li];
+        let name = match side {
+            Side::Left => "foot_l",
+            Side::Right => "foot_r",
+        };
         let ankle_src = |f: usize| {
             let p = src.skeleton.world_positions(&src.motion, f);
             p[src.skeleton.find(name).unwrap()] - p[0] + r.source_root_m[f]
         };
-        let ankle_tgt = |f: usize| r.aligned_world(&r.motion, f)[r.legs[li].foot].1;
+        let ankle_tgt = |f: usize| r.aligned_world(&r.motion, f)[r.legs[Leg::from(side)].foot].1;
         assert!(a.len() >= 2, "{side:?}: footfalls {a:?} {b:?}");
         for (wa, wb) in a.windows(2).zip(b.windows(2)) {
             let s = (ankle_src(wa[1]) - ankle_src(wa[0])).x;

@@ -10,8 +10,9 @@
 use glam::{Quat, Vec3};
 
 use super::transfer::{compose, is_ancestor, need, positions, world_of, Transfer};
-use super::{side_index, Leg, Report, ResolvedMap, RetargetError, Stance};
-use crate::exporters::{Side, Skeleton};
+use super::{joint_suffix, Report, ResolvedMap, RetargetError, RigLeg, Stance};
+use crate::body::{Leg, PerLeg};
+use crate::exporters::Skeleton;
 use crate::rig::Rig;
 
 /// Frames over which the contact offset is blended in before a heel strike.
@@ -36,8 +37,7 @@ pub(super) fn contact_legs(
     t: &Transfer,
     source: &Rig,
     map: &ResolvedMap,
-) -> Result<([Leg; 2], f32), RetargetError> {
-    let mut legs_vec = Vec::new();
+) -> Result<(PerLeg<RigLeg>, f32), RetargetError> {
     let mut ground_y = f32::MAX;
     // The feet as the transfer poses them (the first frame; the toe keeps that pose relative to the foot).
     let first_pose: Vec<(Quat, Vec3)> = {
@@ -46,26 +46,29 @@ pub(super) fn contact_legs(
         let pos = positions(&t.tgt, &world, t.tgt.joints()[0].offset_m);
         world.into_iter().zip(pos).collect()
     };
-    for (side, s) in [(Side::Left, "l"), (Side::Right, "r")] {
+    let mut rig_leg = |leg: Leg| -> Result<RigLeg, RetargetError> {
+        let s = joint_suffix(leg);
         let foot = need(map, &format!("foot_{s}"))?;
         let (contacts, ground) =
             contact_locals(&t.tgt, &t.tgt_rest, &t.tgt_rest_world, &first_pose, foot);
         ground_y = ground_y.min(ground);
-        legs_vec.push(Leg {
-            side,
+        Ok(RigLeg {
             thigh: need(map, &format!("thigh_{s}"))?,
             shin: need(map, &format!("shin_{s}"))?,
             foot,
             contacts,
-        });
-    }
+        })
+    };
+    let left = rig_leg(Leg::Left)?;
+    let right = rig_leg(Leg::Right)?;
     // The heel point sits on the common ground.
-    for leg in &mut legs_vec {
+    let legs = PerLeg::new(left, right).map(|mut leg| {
         let foot_rest = t.tgt_rest[leg.foot];
         let heel = Vec3::new(foot_rest.x, ground_y, foot_rest.z);
         leg.contacts[0] = t.tgt_rest_world[leg.foot].inverse() * (heel - foot_rest);
-    }
-    Ok(([legs_vec[0].clone(), legs_vec[1].clone()], ground_y))
+        leg
+    });
+    Ok((legs, ground_y))
 }
 
 /// The foot's contact points in its own frame and the rest sole height (the lowest of them at rest): the
@@ -145,7 +148,7 @@ pub(super) fn two_bone(hip: Vec3, goal: Vec3, a: f32, b: f32, pole: Vec3) -> (Ve
 /// The rig posed by the transfer, as the foot pass needs it.
 struct Posed<'a> {
     tgt: &'a Skeleton,
-    legs: &'a [Leg; 2],
+    legs: &'a PerLeg<RigLeg>,
     /// World rotations per frame.
     worlds: Vec<Vec<Quat>>,
     /// Joint positions per frame, with the roots as transferred.
@@ -155,7 +158,7 @@ struct Posed<'a> {
 }
 
 impl Posed<'_> {
-    fn lengths(&self, leg: &Leg) -> (f32, f32) {
+    fn lengths(&self, leg: &RigLeg) -> (f32, f32) {
         (
             (self.rest[leg.shin] - self.rest[leg.thigh]).length(),
             (self.rest[leg.foot] - self.rest[leg.shin]).length(),
@@ -163,7 +166,7 @@ impl Posed<'_> {
     }
 
     /// The foot's contact points relative to the foot joint, in the world, at frame `f`.
-    fn offsets(&self, leg: &Leg, f: usize) -> Vec<Vec3> {
+    fn offsets(&self, leg: &RigLeg, f: usize) -> Vec<Vec3> {
         leg.contacts
             .iter()
             .map(|c| self.worlds[f][leg.foot] * *c)
@@ -172,7 +175,7 @@ impl Posed<'_> {
 }
 
 /// Per leg and frame: the stance goal of the ankle, and the blend offset from the transferred ankle.
-type Goals = (Vec<Vec<Option<Vec3>>>, Vec<Vec<Option<Vec3>>>);
+type Goals = (PerLeg<Vec<Option<Vec3>>>, PerLeg<Vec<Option<Vec3>>>);
 
 /// The foot-contact pass (see the [module docs](super)): rolling contact over the planted phases `stances`,
 /// held by `hold` (per leg and frame, 1 = fully; the rest follows the transferred foot, within
@@ -183,10 +186,10 @@ type Goals = (Vec<Vec<Option<Vec3>>>, Vec<Vec<Option<Vec3>>>);
 pub(super) fn foot_pass(
     tgt: &Skeleton,
     root_rest: Quat,
-    legs: &[Leg; 2],
+    legs: &PerLeg<RigLeg>,
     stances: &[Stance],
     (ground_y, root_placed): (f32, bool),
-    hold: &[Vec<f32>; 2],
+    hold: &PerLeg<Vec<f32>>,
     root_positions: &mut [Vec3],
     driven: &mut [Vec<Option<Quat>>],
     report: &mut Report,
@@ -221,17 +224,17 @@ fn stance_goals(
     p: &Posed<'_>,
     stances: &[Stance],
     (ground_y, root_placed): (f32, bool),
-    hold: &[Vec<f32>; 2],
+    hold: &PerLeg<Vec<f32>>,
 ) -> Goals {
     let frames = p.worlds.len();
     let fk_pos = &p.fk_pos;
-    let mut stance_goal: Vec<Vec<Option<Vec3>>> = vec![vec![None; frames]; 2];
-    let mut blend: Vec<Vec<Option<Vec3>>> = vec![vec![None; frames]; 2];
-    for (li, leg) in p.legs.iter().enumerate() {
+    let mut stance_goal: PerLeg<Vec<Option<Vec3>>> = PerLeg::from_fn(|_| vec![None; frames]);
+    let mut blend: PerLeg<Vec<Option<Vec3>>> = PerLeg::from_fn(|_| vec![None; frames]);
+    for (side, leg) in p.legs.iter() {
         let offsets = |f: usize| p.offsets(leg, f);
-        let goals = &mut stance_goal[li];
+        let goals = &mut stance_goal[side];
         let mut weight = vec![0.0f32; frames];
-        for s in stances.iter().filter(|s| side_index(s.side) == li) {
+        for s in stances.iter().filter(|s| Leg::from(s.side) == side) {
             let c0 = offsets(s.first);
             let mut pivot = lowest(&c0);
             let mut anchor = fk_pos[s.first][leg.foot] + c0[pivot];
@@ -254,7 +257,7 @@ fn stance_goals(
                 if f > s.first {
                     // A foot held only partly follows the transferred foot by the rest.
                     let moved = fk_point - (fk_pos[f - 1][leg.foot] + offsets(f - 1)[pivot]);
-                    let free = 1.0 - hold[li][f];
+                    let free = 1.0 - hold[side][f];
                     anchor += Vec3::new(moved.x, 0.0, moved.z) * free;
                     // ...but by no more than the slip budget, the IK takes the rest.
                     let slip = anchor - start;
@@ -277,14 +280,14 @@ fn stance_goals(
                 goals,
                 &fk_pos_foot(fk_pos, leg),
                 &mut weight,
-                &mut blend[li],
+                &mut blend[side],
             );
         }
     }
     (stance_goal, blend)
 }
 
-fn fk_pos_foot(fk_pos: &[Vec<Vec3>], leg: &Leg) -> Vec<Vec3> {
+fn fk_pos_foot(fk_pos: &[Vec<Vec3>], leg: &RigLeg) -> Vec<Vec3> {
     fk_pos.iter().map(|p| p[leg.foot]).collect()
 }
 
@@ -327,11 +330,12 @@ fn pelvis_drop(p: &Posed<'_>, goals: &Goals, root_positions: &mut [Vec3], report
     let (stance_goal, blend) = goals;
     let (frames, fk_pos) = (p.worlds.len(), &p.fk_pos);
     let mut drop = vec![0.0f32; frames];
-    for (li, leg) in p.legs.iter().enumerate() {
+    for (side, leg) in p.legs.iter() {
         let (a, b) = p.lengths(leg);
         let reach = 0.999 * (a + b);
         for f in 0..frames {
-            let goal = stance_goal[li][f].or_else(|| blend[li][f].map(|d| fk_pos[f][leg.foot] + d));
+            let goal =
+                stance_goal[side][f].or_else(|| blend[side][f].map(|d| fk_pos[f][leg.foot] + d));
             let Some(goal) = goal else { continue };
             let d = goal - fk_pos[f][leg.thigh];
             // A leg as straight as the transferred one is within reach.
@@ -379,12 +383,12 @@ fn reach_goals(
         .zip(root_positions.iter())
         .map(|(w, r)| positions(p.tgt, w, *r))
         .collect();
-    for (li, leg) in p.legs.iter().enumerate() {
+    for (side, leg) in p.legs.iter() {
         let (thigh_len, shin_len) = p.lengths(leg);
         for f in 0..frames {
             let c = p.offsets(leg, f);
-            let mut goal = stance_goal[li][f]
-                .or_else(|| blend[li][f].map(|d| fk_pos[f][leg.foot] + d))
+            let mut goal = stance_goal[side][f]
+                .or_else(|| blend[side][f].map(|d| fk_pos[f][leg.foot] + d))
                 .unwrap_or(pos[f][leg.foot]);
             let low = c.iter().map(|v| v.y).fold(f32::MAX, f32::min);
             if !root_placed && goal.y + low < ground_y {

@@ -62,6 +62,7 @@ pub use rig_file::{
 pub use root::stance_phases;
 
 use self::transfer::{angle_deg, direction, world_of, Transfer};
+use crate::body::{Leg, PerLeg};
 use crate::exporters::{bvh, gltf, usd, Motion, Side, Skeleton};
 use crate::output::OutputError;
 use crate::rig::Rig;
@@ -171,9 +172,7 @@ pub struct MappedBone {
 
 /// One leg of the rig.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Leg {
-    /// Which side.
-    pub side: Side,
+pub struct RigLeg {
     /// Thigh, shin and foot bones of the rig.
     pub thigh: usize,
     /// Shin bone.
@@ -251,8 +250,8 @@ pub struct Retargeted {
     pub source_root_m: Vec<Vec3>,
     /// Height of the ground in the aligned frame (the rig's rest sole height).
     pub ground_y: f32,
-    /// Left then right leg.
-    pub legs: [Leg; 2],
+    /// Each leg of the rig.
+    pub legs: PerLeg<RigLeg>,
     /// Stance phases from the capture's gait events.
     pub stances: Vec<Stance>,
     /// The planted phases the foot pass holds: the stance phases trimmed to where the foot is on the ground
@@ -279,7 +278,7 @@ impl Retargeted {
     }
 
     /// World positions of the foot contact points (heel, ball, toe tip) of `leg` in the aligned frame.
-    pub fn contact_points(&self, world: &[(Quat, Vec3)], leg: &Leg) -> Vec<Vec3> {
+    pub fn contact_points(&self, world: &[(Quat, Vec3)], leg: &RigLeg) -> Vec<Vec3> {
         let (r, p) = world[leg.foot];
         leg.contacts.iter().map(|c| p + r * *c).collect()
     }
@@ -310,7 +309,7 @@ impl Retargeted {
         self.stances
             .iter()
             .map(|s| {
-                let leg = &self.legs[side_index(s.side)];
+                let leg = &self.legs[Leg::from(s.side)];
                 let mut first: Vec<Option<Vec3>> = vec![None; leg.contacts.len()];
                 let mut slide = 0.0f32;
                 for world in &worlds[s.first..=s.last] {
@@ -335,7 +334,7 @@ impl Retargeted {
                 let world = self.aligned_world(motion, f);
                 self.legs
                     .iter()
-                    .flat_map(|l| self.contact_points(&world, l))
+                    .flat_map(|(_, l)| self.contact_points(&world, l))
                     .map(|p| p.y - self.ground_y)
                     .collect::<Vec<_>>()
             })
@@ -343,10 +342,11 @@ impl Retargeted {
     }
 }
 
-fn side_index(side: Side) -> usize {
-    match side {
-        Side::Left => 0,
-        Side::Right => 1,
+/// The suffix of `leg`'s joints in our names and in bone maps: `l` (`thigh_l`) or `r`.
+fn joint_suffix(leg: Leg) -> &'static str {
+    match leg {
+        Leg::Left => "l",
+        Leg::Right => "r",
     }
 }
 
@@ -376,9 +376,9 @@ pub fn retarget(
     let (mut driven_frames, mut root_positions) =
         t.frames(&src.worlds, &src.root, scale, src.pelvis);
     let mut contacts = stances.clone();
-    let mut hold = [vec![0.0f32; frames], vec![0.0f32; frames]];
+    let mut hold = PerLeg::from_fn(|_| vec![0.0f32; frames]);
     for s in &stances {
-        hold[side_index(s.side)][s.first..=s.last].fill(1.0);
+        hold[Leg::from(s.side)][s.first..=s.last].fill(1.0);
     }
     if options.root_from_feet {
         (root_positions, contacts, hold) = root::target_root(

@@ -2,7 +2,7 @@
 //! gait events, our own root with its foot slip removed, and the rig's root placed so that its planted
 //! feet stay still with the bones as transferred, its stride scaled to ours times the leg-length scale.
 //!
-//! **In:** our rig and its world transforms, the [`Transfer`], the rig's [`Leg`]s and ground height, the
+//! **In:** our rig and its world transforms, the [`Transfer`], the rig's [`RigLeg`]s and ground height, the
 //! driven rotations and transferred root positions. **Out:** [`SourceRoot`] (our root and planted phases)
 //! and the rig's root positions, planted phases and per-frame hold weights, with the [`Report`]'s numbers.
 
@@ -10,7 +10,8 @@ use glam::{Quat, Vec3};
 
 use super::contact::{contact_locals, lowest};
 use super::transfer::{compose, positions, world_of, Transfer};
-use super::{side_index, Leg, Report, RetargetOptions, Stance};
+use super::{joint_suffix, Report, RetargetOptions, RigLeg, Stance};
+use crate::body::{Leg, PerLeg};
 use crate::exporters::{GaitEventKind, Motion, Side, Skeleton};
 use crate::rig::Rig;
 
@@ -46,35 +47,35 @@ pub(super) fn source_root(
     let src_worlds: Vec<Vec<(Quat, Vec3)>> = (0..frames)
         .map(|f| world_of(src, &source.motion, f))
         .collect();
-    let mut src_contacts = Vec::new();
-    for side in ["l", "r"] {
-        let foot = src.find(&format!("foot_{side}")).expect("our rig has feet");
-        src_contacts.push((
+    let src_contacts = PerLeg::from_fn(|leg| {
+        let foot = src
+            .find(&format!("foot_{}", joint_suffix(leg)))
+            .expect("our rig has feet");
+        (
             foot,
             contact_locals(src, &t.src_rest, &t.src_rest_world, &src_worlds[0], foot),
-        ));
-    }
+        )
+    });
     let captured_root: Vec<Vec3> = src_worlds.iter().map(|w| w[src_pelvis].1).collect();
     report.source_slip_m = source_slip(&src_worlds, &src_contacts, stances);
     let mut source_root = captured_root.clone();
     let mut source_contacts = stances.to_vec();
     if options.root_from_feet {
-        let rel: Vec<[Vec<Vec3>; 2]> = (0..frames)
+        let rel: Vec<PerLeg<Vec<Vec3>>> = (0..frames)
             .map(|f| {
-                let leg = |li: usize| {
-                    let (foot, (locals, _)) = &src_contacts[li];
+                PerLeg::from_fn(|leg| {
+                    let (foot, (locals, _)) = &src_contacts[leg];
                     let (r, p) = src_worlds[f][*foot];
                     locals
                         .iter()
                         .map(|c| p + r * *c - captured_root[f])
                         .collect()
-                };
-                [leg(0), leg(1)]
+                })
             })
             .collect();
         let src_ground = src_contacts
             .iter()
-            .map(|(_, (_, g))| *g)
+            .map(|(_, (_, (_, g)))| *g)
             .fold(f32::MAX, f32::min);
         let (placed, planted, _) = place_root(&rel, stances, src_ground, &captured_root);
         source_root = placed;
@@ -101,12 +102,12 @@ pub(super) fn source_root(
 /// The largest slip of our own planted foot's pivot (the lowest contact point) over the stance phases.
 fn source_slip(
     src_worlds: &[Vec<(Quat, Vec3)>],
-    src_contacts: &[(usize, (Vec<Vec3>, f32))],
+    src_contacts: &PerLeg<(usize, (Vec<Vec3>, f32))>,
     stances: &[Stance],
 ) -> f32 {
     let mut slip_max = 0.0f32;
-    for (li, (foot, (locals, _))) in src_contacts.iter().enumerate() {
-        for st in stances.iter().filter(|st| side_index(st.side) == li) {
+    for (side, (foot, (locals, _))) in src_contacts.iter() {
+        for st in stances.iter().filter(|st| Leg::from(st.side) == side) {
             let points = |f: usize| -> Vec<Vec3> {
                 let (r, p) = src_worlds[f][*foot];
                 locals.iter().map(|c| p + r * *c).collect()
@@ -132,15 +133,15 @@ fn source_slip(
 /// `scale` times our root's: the root positions, planted phases and per-frame hold weights.
 pub(super) fn target_root(
     t: &Transfer,
-    (legs, ground_y): (&[Leg; 2], f32),
+    (legs, ground_y): (&PerLeg<RigLeg>, f32),
     (driven_frames, root_positions): (&[Vec<Option<Quat>>], &[Vec3]),
     (stances, source_root, scale): (&[Stance], &[Vec3], f32),
     report: &mut Report,
-) -> (Vec<Vec3>, Vec<Stance>, [Vec<f32>; 2]) {
+) -> (Vec<Vec3>, Vec<Stance>, PerLeg<Vec<f32>>) {
     let frames = driven_frames.len();
     let root_rest = t.tgt_rest_world[0];
     // The root that keeps the rig's planted feet where they are, with the bones as transferred.
-    let rel: Vec<[Vec<Vec3>; 2]> = driven_frames
+    let rel: Vec<PerLeg<Vec<Vec3>>> = driven_frames
         .iter()
         .map(|driven| foot_points(&t.tgt, root_rest, legs, driven))
         .collect();
@@ -212,7 +213,8 @@ pub fn stance_phases(motion: &Motion) -> Vec<Stance> {
             }
         }
     }
-    out.sort_by_key(|s| (s.first, side_index(s.side)));
+    // On one frame the left foot's first.
+    out.sort_by_key(|s| (s.first, s.side == Side::Right));
     out
 }
 
@@ -220,24 +222,28 @@ pub fn stance_phases(motion: &Motion) -> Vec<Stance> {
 pub(super) fn foot_points(
     tgt: &Skeleton,
     root_rest: Quat,
-    legs: &[Leg; 2],
+    legs: &PerLeg<RigLeg>,
     driven: &[Option<Quat>],
-) -> [Vec<Vec3>; 2] {
+) -> PerLeg<Vec<Vec3>> {
     let world = compose(tgt, root_rest, driven);
     let at_zero = positions(tgt, &world, Vec3::ZERO);
-    let leg = |leg: &Leg| {
+    let leg = |leg: &RigLeg| -> Vec<Vec3> {
         leg.contacts
             .iter()
             .map(|c| at_zero[leg.foot] + world[leg.foot] * *c)
             .collect()
     };
-    [leg(&legs[0]), leg(&legs[1])]
+    legs.as_ref().map(leg)
 }
 
 /// The root height at which the lowest contact point of either foot (`rel`: relative to the root) is on
 /// the ground.
-pub(super) fn lift(rel: &[Vec<Vec3>; 2], ground_y: f32) -> f32 {
-    let low = rel.iter().flatten().map(|p| p.y).fold(f32::MAX, f32::min);
+pub(super) fn lift(rel: &PerLeg<Vec<Vec3>>, ground_y: f32) -> f32 {
+    let low = rel
+        .iter()
+        .flat_map(|(_, points)| points)
+        .map(|p| p.y)
+        .fold(f32::MAX, f32::min);
     ground_y - low
 }
 
@@ -258,11 +264,11 @@ pub(super) fn lift(rel: &[Vec<Vec3>; 2], ground_y: f32) -> f32 {
 ///    above it (one foot is always on it: step 1), so the foot that bears the contact leads and the root's
 ///    velocity changes smoothly. With no foot planted the root steps as `fallback` does.
 pub(super) fn place_root(
-    rel: &[[Vec<Vec3>; 2]],
+    rel: &[PerLeg<Vec<Vec3>>],
     stances: &[Stance],
     ground_y: f32,
     fallback: &[Vec3],
-) -> (Vec<Vec3>, Vec<Stance>, [Vec<f32>; 2]) {
+) -> (Vec<Vec3>, Vec<Stance>, PerLeg<Vec<f32>>) {
     let frames = rel.len();
     let mut root = fallback.to_vec();
     // 1. Height.
@@ -292,9 +298,9 @@ pub(super) fn place_root(
     let planted: Vec<Stance> = stances
         .iter()
         .filter_map(|s| {
-            let li = side_index(s.side);
+            let side = Leg::from(s.side);
             let on = |f: &usize| {
-                let low = rel[*f][li].iter().map(|p| p.y).fold(f32::MAX, f32::min);
+                let low = rel[*f][side].iter().map(|p| p.y).fold(f32::MAX, f32::min);
                 root[*f].y + low - ground_y <= CONTACT_HOLD
             };
             let first = (s.first..=s.last).find(on)?;
@@ -308,22 +314,23 @@ pub(super) fn place_root(
         })
         .collect();
     // 3. Progression.
-    let mut w = [vec![0.0f32; frames], vec![0.0f32; frames]];
+    let mut w = PerLeg::from_fn(|_| vec![0.0f32; frames]);
     for s in &planted {
-        let li = side_index(s.side);
+        let side = Leg::from(s.side);
         for f in s.first..=s.last {
-            let low = rel[f][li].iter().map(|p| p.y).fold(f32::MAX, f32::min);
+            let low = rel[f][side].iter().map(|p| p.y).fold(f32::MAX, f32::min);
             let height = root[f].y + low - ground_y;
-            w[li][f] = (1.0 - height / CONTACT_HOLD).clamp(0.0, 1.0);
+            w[side][f] = (1.0 - height / CONTACT_HOLD).clamp(0.0, 1.0);
         }
     }
     for f in 1..frames {
-        let weight = w[0][f] + w[1][f];
+        let weight = w.left[f] + w.right[f];
         let step = if weight > 0.0 {
-            (0..2)
-                .map(|li| {
-                    let k = lowest(&rel[f][li]);
-                    w[li][f] * (rel[f - 1][li][k] - rel[f][li][k])
+            Leg::BOTH
+                .into_iter()
+                .map(|side| {
+                    let k = lowest(&rel[f][side]);
+                    w[side][f] * (rel[f - 1][side][k] - rel[f][side][k])
                 })
                 .sum::<Vec3>()
                 / weight
