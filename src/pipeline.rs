@@ -8,6 +8,7 @@ use thiserror::Error;
 
 use crate::body::body2d::LegGeometry;
 use crate::body::PerLeg;
+use crate::capture::filter::{self, FilterConfig};
 use crate::capture::{assemble, Capture};
 use crate::config::ConfigError;
 use crate::contour::labelling::choose_near_leg;
@@ -41,6 +42,8 @@ pub struct PipelineConfig {
     pub contour: ContourConfig,
     /// Per-frame pose tracking between the model and the contours.
     pub track: TrackConfig,
+    /// The zero-lag low-pass on the capture's angles and joints.
+    pub filter: FilterConfig,
 }
 
 /// Default walker height when none is given (`docs/conventions.md`).
@@ -55,6 +58,7 @@ impl Default for PipelineConfig {
             model: ModelConfig::default(),
             contour: ContourConfig::default(),
             track: TrackConfig::default(),
+            filter: FilterConfig::default(),
         }
     }
 }
@@ -89,6 +93,13 @@ impl PipelineConfig {
             if !(value.is_finite() && value > 0.0) {
                 return Err(range(key, value, "it must be a positive number of seconds"));
             }
+        }
+        if !(self.filter.cutoff_hz.is_finite() && self.filter.cutoff_hz > 0.0) {
+            return Err(range(
+                "filter.cutoff_hz",
+                self.filter.cutoff_hz,
+                "it must be a positive frequency in Hz",
+            ));
         }
         if let Err(GlobalError::BadConfig {
             name,
@@ -310,7 +321,7 @@ pub fn run(
         ..gait
     };
     let finals = combine(&refit_frames, &contours);
-    let capture = assemble::assemble(
+    let mut capture = assemble::assemble(
         seq,
         &global,
         &gait,
@@ -320,6 +331,7 @@ pub fn run(
         cfg,
         params.period_frames,
     );
+    filter::apply(&mut capture, &cfg.filter);
     Ok(Outputs {
         edges,
         global,

@@ -5,6 +5,9 @@
 //! velocity error grows by more than 0.5 frame / 0.5 %, the legs come out swapped, or a walker is lost. A
 //! sequence that gets better passes and is printed, so the table can be brought up to date
 //! (`scripts/realistic_scores.py`). Every sequence of the set must be in the table and the other way round.
+//! The gait events of every capture whose legs are not swapped are checked against the truth's
+//! (`gaitcap::analysis::event_truth`): all found, heel strikes within 2 frames, toe-offs within 2 frames on
+//! average and 3 at most.
 
 use std::path::PathBuf;
 
@@ -17,6 +20,44 @@ const ANGLE_TOLERANCE_DEG: f64 = 0.5;
 const PERIOD_TOLERANCE_FRAMES: f64 = 0.5;
 /// How much larger the velocity error may get, percent.
 const VELOCITY_TOLERANCE_PCT: f64 = 0.5;
+/// Every heel strike, and the toe-offs on average, must be within this of the truth's, frames (issue 22).
+const EVENT_TOLERANCE_FRAMES: f64 = 2.0;
+/// No single toe-off may be further than this from the truth's, frames: the truth's toe-off is the first lift
+/// of a toe that hovers near the floor for a frame or two as it rolls off, so single toe-offs scatter more.
+const TOE_OFF_MAX_FRAMES: f64 = 3.0;
+
+/// The gait events of a sequence whose legs are labelled right (a swapped capture's events are all on the
+/// wrong foot, which the swap check reports): every truth event found, none extra, each within tolerance.
+fn check_events(s: &SequenceScore, out: &mut Vec<String>) {
+    let (Some(e), Some(ev)) = (&s.evaluation, &s.events) else {
+        return;
+    };
+    if e.legs_swapped {
+        return;
+    }
+    let name = &s.name;
+    if ev.missed > 0 || ev.spurious > 0 {
+        out.push(format!(
+            "{name}: {} truth events missed, {} detections match none",
+            ev.missed, ev.spurious
+        ));
+    }
+    if ev.heel_strike.n == 0 || ev.toe_off.n == 0 {
+        out.push(format!("{name}: no heel strike or no toe-off matched"));
+    }
+    if ev.heel_strike.max > EVENT_TOLERANCE_FRAMES {
+        out.push(format!(
+            "{name}: a heel strike {:.2} frames from the truth's",
+            ev.heel_strike.max
+        ));
+    }
+    if ev.toe_off.mae > EVENT_TOLERANCE_FRAMES || ev.toe_off.max > TOE_OFF_MAX_FRAMES {
+        out.push(format!(
+            "{name}: toe-offs {:.2} frames from the truth's on average, {:.2} at most",
+            ev.toe_off.mae, ev.toe_off.max
+        ));
+    }
+}
 
 fn set_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/realistic")
@@ -97,7 +138,10 @@ fn the_capture_scores_no_worse_than_the_committed_table() {
     let mut failures = Vec::new();
     for s in &now.sequences {
         match then.sequences.iter().find(|c| c.name == s.name) {
-            Some(c) => compare(s, c, &mut failures),
+            Some(c) => {
+                compare(s, c, &mut failures);
+                check_events(s, &mut failures);
+            }
             None => failures.push(format!(
                 "{}: not in scores.json (run scripts/realistic_scores.py)",
                 s.name

@@ -20,11 +20,14 @@
 //! # Modules
 //!
 //! - [`bvh`]: Biovision hierarchy writer and reader (centimetres by default).
+//! - [`c3d`]: C3D writer for gait laboratories: point tracks in mm (angles as points), gait events, the
+//!   subject's height; its own neutral input, [`c3d::C3dTrial`].
 //! - [`gltf`]: glTF 2.0 (`.gltf` + `.bin`, or `.glb`) with a skinned stick figure, writer and rig reader.
 //! - [`usd`]: `.usda` text with SkelRoot, Skeleton, SkelAnimation, a skinned mesh and the camera.
 #![deny(missing_docs)]
 
 pub mod bvh;
+pub mod c3d;
 pub mod camera;
 pub mod gltf;
 mod math;

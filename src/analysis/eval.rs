@@ -30,7 +30,8 @@ pub struct ErrorStats {
 }
 
 impl ErrorStats {
-    fn from_errors(errors: &[f64]) -> Self {
+    /// The statistics of `errors`; all zero when there are none.
+    pub fn from_errors(errors: &[f64]) -> Self {
         if errors.is_empty() {
             return Self::default();
         }

@@ -18,6 +18,8 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::analysis::eval::{evaluate_with, ErrorStats, Evaluation, LegLabels};
+use crate::analysis::event_truth::{self, EventScore, TruthEvents};
+use crate::analysis::events;
 use crate::capture::{Capture, CaptureFileError};
 use crate::io::{self, InputConfig};
 use crate::pipeline::{self, PipelineConfig};
@@ -108,6 +110,9 @@ pub struct SequenceScore {
     pub error: Option<String>,
     /// The score, when found (leg labels as captured).
     pub evaluation: Option<Evaluation>,
+    /// The gait events' timing against the truth's, when found and the truth lists events.
+    #[serde(default)]
+    pub events: Option<EventScore>,
 }
 
 /// The summary of one half.
@@ -208,14 +213,20 @@ fn capture_of(seq: &SetSequence, truth: &Capture, source: &Source) -> Result<Cap
 /// # Errors
 /// If its truth cannot be read (a capture that fails is a score, not an error).
 pub fn score(seq: &SetSequence, source: &Source) -> Result<SequenceScore, SetError> {
-    let truth = Capture::read(&seq.dir.join("truth.json"))?;
-    let (found, error, evaluation) = match capture_of(seq, &truth, source) {
+    let truth_path = seq.dir.join("truth.json");
+    let truth = Capture::read(&truth_path)?;
+    let truth_events = std::fs::read_to_string(&truth_path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| TruthEvents::from_json(&v));
+    let (found, error, evaluation, events) = match capture_of(seq, &truth, source) {
         Ok(c) => (
             true,
             None,
             Some(evaluate_with(&c, &truth, LegLabels::AsLabelled)),
+            truth_events.map(|t| event_truth::score(&c, &events::detect(&c), &t)),
         ),
-        Err(e) => (false, Some(e), None),
+        Err(e) => (false, Some(e), None, None),
     };
     Ok(SequenceScore {
         name: seq.name.clone(),
@@ -224,6 +235,7 @@ pub fn score(seq: &SetSequence, source: &Source) -> Result<SequenceScore, SetErr
         found,
         error,
         evaluation,
+        events,
     })
 }
 
@@ -373,6 +385,7 @@ mod tests {
             found: true,
             error: None,
             evaluation: Some(e),
+            events: None,
         }
     }
 

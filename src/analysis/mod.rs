@@ -1,6 +1,8 @@
-//! Analysis of a capture: gait events (heel strikes and toe-offs) from its joint trajectories ([`events`]), and
-//! its score against ground truth ([`eval`]), and the capture and score of a whole rendered set ([`eval_set`]).
+//! Analysis of a capture: gait cycles and spatio-temporal tables ([`cycles`]), gait events (heel strikes and toe-offs) from its joint trajectories ([`events`]), and
+//! its score against ground truth ([`eval`]; its events' against the truth's, [`event_truth`]), and the capture and score of a whole rendered set ([`eval_set`]).
 
+pub mod cycles;
 pub mod eval;
 pub mod eval_set;
+pub mod event_truth;
 pub mod events;

@@ -143,6 +143,7 @@ pub fn assemble(
                     body: c.body.iter().map(|p| px(*p)).collect(),
                 },
                 visible: None,
+                raw: None,
             }
         })
         .collect();

@@ -121,6 +121,53 @@ pub struct FrameRecord {
     /// Ground truth only: whether the walker is fully inside the frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub visible: Option<bool>,
+    /// The angles and joints before the low-pass filter (`capture::filter`); absent when unfiltered.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raw: Option<RawFrame>,
+}
+
+/// One leg's angles and joints before the low-pass filter.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RawLeg {
+    /// Thigh angle, degrees.
+    pub hip_deg: f64,
+    /// Knee flexion, degrees.
+    pub knee_deg: f64,
+    /// Ankle dorsiflexion, degrees.
+    pub ankle_deg: f64,
+    /// Joint positions in pixels.
+    pub joints_px: LegJoints,
+}
+
+/// A frame's filtered quantities as they were before the filter (`per_frame[].raw`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RawFrame {
+    /// Pelvis centre, pixels.
+    pub pelvis_px: Px,
+    /// Pelvic axial rotation, degrees.
+    pub pelvis_rotation_deg: f64,
+    /// Both legs.
+    pub legs: PerLeg<RawLeg>,
+}
+
+impl RawFrame {
+    /// The current values of `f`.
+    pub fn of(f: &FrameRecord) -> Self {
+        let leg = |l: &LegRecord| RawLeg {
+            hip_deg: l.hip_deg,
+            knee_deg: l.knee_deg,
+            ankle_deg: l.ankle_deg,
+            joints_px: l.joints_px,
+        };
+        Self {
+            pelvis_px: f.pelvis_px,
+            pelvis_rotation_deg: f.pelvis_rotation_deg,
+            legs: PerLeg {
+                left: leg(&f.legs.left),
+                right: leg(&f.legs.right),
+            },
+        }
+    }
 }
 
 /// Heel-strike frames (real-valued, sub-frame) per leg.

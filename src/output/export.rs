@@ -33,10 +33,13 @@ pub enum Format {
     Glb,
     /// USD text `.usda` (UsdSkel).
     Usd,
+    /// C3D `.c3d` for gait laboratories: joints in mm, angles as Plug-in Gait points, gait events
+    /// (`crate::output::c3d`); not among the defaults.
+    C3d,
 }
 
 impl Format {
-    /// All formats, the default of `gaitcap export` and `gaitcap capture`.
+    /// The animation formats, the default of `gaitcap export` and `gaitcap capture` (C3D is asked for by name).
     pub const ALL: [Format; 4] = [Format::Bvh, Format::Gltf, Format::Glb, Format::Usd];
 }
 
@@ -157,6 +160,14 @@ pub fn write_all(
                     ..GltfOptions::default()
                 };
                 gltf::write(&path, &rig.skeleton, &rig.motion, Some(&rig.camera), &opts)?;
+            }
+            Format::C3d => {
+                if let Some(trial) = crate::output::c3d::trial(capture) {
+                    let path = out.join(format!("{name}.c3d"));
+                    let mut w = create(&path)?;
+                    crate::exporters::c3d::write(&mut w, &trial).map_err(io_err(&path))?;
+                    w.flush().map_err(io_err(&path))?;
+                }
             }
             Format::Usd => {
                 let path = out.join(format!("{name}.usda"));

@@ -4,6 +4,7 @@
 //! **In:** a [`Capture`] and its gait events ([`events::detect`]). **Out:** [`JointError`]s, `Cycle`s,
 //! the ankle offset in degrees and the `Key` frames.
 
+use crate::analysis::cycles::Joint;
 use crate::analysis::events::{self, EventKind, Side};
 use crate::body::Leg;
 use crate::capture::{Capture, FrameRecord, LegRecord};
@@ -14,8 +15,7 @@ use crate::rig::{self, joints, RigConfig};
 /// Largest number of key-frame overlays on the page.
 pub(super) const MAX_KEY_FRAMES: usize = 8;
 
-/// Samples per normalised gait cycle (0..=100 %).
-pub(super) const CYCLE_SAMPLES: usize = 101;
+pub(super) use crate::analysis::cycles::{Cycle, CYCLE_SAMPLES};
 
 /// Reprojection error of one joint over all frames.
 #[derive(Clone, Debug, PartialEq)]
@@ -121,103 +121,18 @@ impl Angle {
 
     /// The value for `side` in frame `f` (pelvis: ipsilateral side forward positive).
     pub(super) fn value(self, f: &FrameRecord, side: Side) -> f64 {
-        let l = leg(f, side);
-        match self {
-            Angle::Hip => l.hip_deg,
-            Angle::Knee => l.knee_deg,
-            Angle::Ankle => l.ankle_deg,
-            Angle::Pelvis => match side {
-                Side::Right => f.pelvis_rotation_deg,
-                Side::Left => -f.pelvis_rotation_deg,
-            },
-        }
+        let joint = match self {
+            Angle::Hip => Joint::Hip,
+            Angle::Knee => Joint::Knee,
+            Angle::Ankle => Joint::Ankle,
+            Angle::Pelvis => Joint::Pelvis,
+        };
+        joint.value(f, side)
     }
 }
 
 pub(super) fn leg(f: &FrameRecord, side: Side) -> &LegRecord {
     &f.legs[Leg::from(side)]
-}
-
-/// One gait cycle of one leg, heel strike to heel strike, resampled over 0..=100 %.
-pub(super) struct Cycle {
-    pub(super) side: Side,
-    pub(super) start: f64,
-    pub(super) end: f64,
-    /// Per [`Angle::ALL`], [`CYCLE_SAMPLES`] values.
-    pub(super) values: [Vec<f64>; 4],
-}
-
-/// `value` at fractional frame `t`, linear between captured frames; `None` across a gap.
-pub(super) fn sample_at(
-    capture: &Capture,
-    t: f64,
-    value: impl Fn(&FrameRecord) -> f64,
-) -> Option<f64> {
-    if t < 0.0 {
-        return None;
-    }
-    let i = t.floor() as usize;
-    let u = t - i as f64;
-    let a = capture.frame(i)?;
-    if u < 1e-9 {
-        return Some(value(a));
-    }
-    let b = capture.frame(i + 1)?;
-    Some(value(a) + (value(b) - value(a)) * u)
-}
-
-pub(super) fn cycles(capture: &Capture, events: &[events::Event]) -> Vec<Cycle> {
-    let period = capture.subject.gait_period_frames;
-    let mut out = Vec::new();
-    for side in [Side::Left, Side::Right] {
-        let strikes: Vec<f64> = events
-            .iter()
-            .filter(|e| e.kind == EventKind::HeelStrike && e.side == side)
-            .map(|e| e.frame)
-            .collect();
-        for w in strikes.windows(2) {
-            let (start, end) = (w[0], w[1]);
-            if period > 0.0 && !(0.6 * period..=1.5 * period).contains(&(end - start)) {
-                continue;
-            }
-            let mut values: [Vec<f64>; 4] = Default::default();
-            let ok = Angle::ALL.iter().zip(values.iter_mut()).all(|(a, v)| {
-                (0..CYCLE_SAMPLES).all(|k| {
-                    let t = start + (end - start) * k as f64 / (CYCLE_SAMPLES - 1) as f64;
-                    sample_at(capture, t, |f| a.value(f, side)).map(|x| v.push(x)) == Some(())
-                })
-            });
-            if ok {
-                out.push(Cycle {
-                    side,
-                    start,
-                    end,
-                    values,
-                });
-            }
-        }
-    }
-    out
-}
-
-/// The constant the image-plane ankle angle is shifted by (degrees) to compare it with the clinical normative
-/// ankle: its mean over the whole cycles (or all frames when there are none) minus the normative mean.
-pub(super) fn ankle_offset(capture: &Capture, cycles: &[Cycle], norm: &NormativeCurves) -> f64 {
-    let idx = 2; // Angle::Ankle in Angle::ALL
-    let (sum, n) = if cycles.is_empty() {
-        capture.per_frame.iter().fold((0.0, 0usize), |(s, n), f| {
-            (s + f.legs.left.ankle_deg + f.legs.right.ankle_deg, n + 2)
-        })
-    } else {
-        cycles.iter().fold((0.0, 0usize), |(s, n), c| {
-            let v = &c.values[idx][..CYCLE_SAMPLES - 1];
-            (s + v.iter().sum::<f64>(), n + v.len())
-        })
-    };
-    if n == 0 {
-        return 0.0;
-    }
-    sum / n as f64 - norm.ankle.mean.mean()
 }
 
 /// A key frame to show: source index and caption.

@@ -9,3 +9,5 @@ pub mod html;
 #[cfg(feature = "cli")]
 pub mod metrics;
 pub mod overlay;
+#[cfg(feature = "cli")]
+pub mod tables;

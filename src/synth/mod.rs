@@ -579,6 +579,7 @@ fn frame_record(
             body: fig.body.iter().map(|p| px(*p)).collect(),
         },
         visible: Some(lo.x >= 0.0 && lo.y >= 0.0 && hi.x <= width && hi.y <= height),
+        raw: None,
     }
 }
 

@@ -64,7 +64,7 @@ pub struct Args {
     /// Frame rate (default: the video's own, or 25 for a frame folder)
     #[arg(long)]
     pub fps: Option<f64>,
-    /// Export formats, comma separated (`none` for capture.json only)
+    /// Export formats, comma separated: bvh, gltf, glb, usd, c3d (`none` for capture.json and the tables only)
     #[arg(long, value_delimiter = ',', default_values = ["bvh", "gltf", "glb", "usd"])]
     pub format: Vec<String>,
     /// Arm motion in the exports: at rest (not measured) or a normative swing marked as synthesised
@@ -90,6 +90,13 @@ pub struct SettingsArgs {
     /// Print the full effective settings as TOML (readable by --config) and exit
     #[arg(long)]
     pub print_config: bool,
+    /// Cutoff of the zero-lag Butterworth low-pass on the angles and joints, Hz (default: `filter.cutoff_hz`
+    /// of the --config file, else 6)
+    #[arg(long, value_name = "HZ", conflicts_with = "no_filter")]
+    pub filter_hz: Option<f64>,
+    /// Keep the angles and joints unfiltered
+    #[arg(long)]
+    pub no_filter: bool,
 }
 
 impl SettingsArgs {
@@ -105,6 +112,13 @@ impl SettingsArgs {
         };
         if let Some(h) = height_m {
             cfg.height_m = h;
+        }
+        if let Some(hz) = self.filter_hz {
+            cfg.filter.cutoff_hz = hz;
+            cfg.filter.enabled = true;
+        }
+        if self.no_filter {
+            cfg.filter.enabled = false;
         }
         cfg.validate().lib()?;
         Ok(cfg)
@@ -149,7 +163,7 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
         .iter()
         .map(|n| {
             <Format as clap::ValueEnum>::from_str(n, true).map_err(|_| {
-                anyhow::anyhow!("unknown export format `{n}`; use bvh, gltf, glb, usd or none")
+                anyhow::anyhow!("unknown export format `{n}`; use bvh, gltf, glb, usd, c3d or none")
             })
         })
         .collect()
@@ -239,6 +253,7 @@ pub(crate) fn capture_one(
     let capture = out.capture;
     let json = serde_json::to_vec_pretty(&capture)?;
     write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json).lib()?;
+    crate::output::tables::write_tables(staged.path(), &capture).lib()?;
     if !settings.formats.is_empty() {
         let rig = rig::build(
             &capture,
