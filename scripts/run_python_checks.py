@@ -29,7 +29,8 @@ is ``$GAITCAP_BIN``, else the newer of ``target/{debug,release}/gaitcap``, else 
   request, every image decodes, every SVG plot renders; its full-page screenshot must not be blank (Pillow),
 - ``scripts/blender_check.py`` on the BVH, GLB and USD exports: Blender's reprojection of every joint on every
   frame within 1 px of the capture, with a stick-figure render over every 10th source frame,
-- ``scripts/fbx_check.py`` on the FBX converted from its GLB.
+- ``scripts/fbx_check.py`` on the FBX converted from its GLB,
+- ``scripts/c3d_check.py``: its C3D export read back with ezc3d and compared with the capture.
 
 Usage: ``run_python_checks.py [--only TEXT] [--list]``; ``--only`` runs the checks whose name contains TEXT.
 The Node checks need ``node`` on PATH (or ``GAITCAP_NODE``) and ``scripts/node_modules`` (``npm ci --prefix
@@ -107,6 +108,8 @@ CHECKS = [
      "fbx_retarget"),
     ("FBX converter: bad inputs and outputs give clear errors and gaitcap's exit codes, nothing written",
      [PY, "scripts/fbx_converter_errors.py"]),
+    ("C3D export of the sample capture read back with ezc3d: labels, mm joints, Plug-in Gait angles, events, height",
+     [PY, "scripts/c3d_check.py", "--capture", OUT]),
     ("Blender add-on: import_capture (rate, range, camera, background, joints within 1 px, contours, confidence), "
      "retarget_capture within 1 mm, the extension builds",
      [PY, "scripts/blender_addon_check.py", "--capture", OUT]),
