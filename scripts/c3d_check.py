@@ -78,7 +78,7 @@ def check(c3d_path: Path, cap: dict) -> list[str]:
     par = c["parameters"]
     if abs(header["frame_rate"] - cap["source"]["fps"]) > 1e-3:
         errors.append(f"frame rate {header['frame_rate']} != {cap['source']['fps']}")
-    if header["first_frame"] + 1 != first + 1 and header["first_frame"] != first:
+    if header["first_frame"] != first:  # ezc3d counts from 0: header frame i + 1 is source frame i
         errors.append(f"first frame {header['first_frame']} (ezc3d, 0-based) != source index {first}")
     labels = par["POINT"]["LABELS"]["value"]
     if par["POINT"]["UNITS"]["value"][0].strip() != "mm":
