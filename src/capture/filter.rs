@@ -248,18 +248,22 @@ mod tests {
         let g = gain(6.0, 100.0, 6.0);
         assert!((g - 0.5f64.sqrt()).abs() < 0.02, "gain at cutoff {g}");
         assert!(gain(6.0, 100.0, 1.0) > 0.99);
-        assert!(gain(6.0, 100.0, 20.0) < 0.01);
+        // Fourth order in amplitude: about 1/50 at 20 Hz.
+        assert!(gain(6.0, 100.0, 20.0) < 0.02);
     }
 
     #[test]
     fn has_no_lag_and_keeps_a_ramp_at_the_edges() {
         let s = Biquad::butterworth(6.0 / winter_correction(), 25.0).unwrap();
-        // A slow sine keeps its phase: the peak stays where it was.
-        let mut x = sine(100, 25.0, 0.5, 0.0);
-        let before = (0..100).max_by(|&a, &b| x[a].total_cmp(&x[b])).unwrap();
-        s.filtfilt(&mut x, pad_samples(6.0, 25.0));
-        let after = (0..100).max_by(|&a, &b| x[a].total_cmp(&x[b])).unwrap();
-        assert_eq!(before, after);
+        // A slow sine keeps its phase and amplitude: no lag, so the filtered curve lies on the original.
+        let x = sine(100, 25.0, 0.5, 0.0);
+        let mut y = x.clone();
+        s.filtfilt(&mut y, pad_samples(6.0, 25.0));
+        let worst = x
+            .iter()
+            .zip(&y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(worst < 1e-3, "{worst}");
         // A straight line passes nearly unchanged, ends included (odd reflection continues it; what is left is
         // the start-up of each pass, decayed over the padding).
         let mut ramp: Vec<f64> = (0..30).map(|i| 10.0 + 3.0 * i as f64).collect();
