@@ -79,6 +79,13 @@ pub enum ErrorKind {
     Other,
 }
 
+impl From<crate::output::fbx::FbxError> for Error {
+    /// A converter that is missing or failed outside an export (looked up before one) is an export's failure.
+    fn from(e: crate::output::fbx::FbxError) -> Self {
+        Error::Export(ExportError::Fbx(e))
+    }
+}
+
 impl Error {
     /// The kind of failure.
     pub fn kind(&self) -> ErrorKind {
@@ -95,8 +102,11 @@ impl Error {
                 ReportError::Draw(_) => ErrorKind::Other,
             },
             #[cfg(feature = "cli")]
+            Error::Batch(BatchError::Output(_)) => ErrorKind::Output,
+            #[cfg(feature = "cli")]
             Error::Batch(_) => ErrorKind::Other,
-            Error::Config(_) | Error::Rig(_) | Error::Synth(_) => ErrorKind::Other,
+            Error::Synth(s) => synth_kind(s),
+            Error::Config(_) | Error::Rig(_) => ErrorKind::Other,
         }
     }
 }
@@ -126,6 +136,7 @@ fn export_kind(x: &ExportError) -> ErrorKind {
         ExportError::Gltf(g) => writer_kind(matches!(g, GltfError::Io { .. })),
         ExportError::Usd(u) => writer_kind(matches!(u, UsdError::Io(_))),
         ExportError::Camera(_) => ErrorKind::Other,
+        ExportError::Fbx(f) => writer_kind(f.is_output()),
     }
 }
 
@@ -138,7 +149,19 @@ fn retarget_kind(r: &RetargetError) -> ErrorKind {
         RetargetError::Bvh(b) => writer_kind(matches!(b, BvhError::Io(_))),
         RetargetError::Gltf(g) => writer_kind(matches!(g, GltfError::Io { .. })),
         RetargetError::Usd(u) => writer_kind(matches!(u, UsdError::Io(_))),
+        RetargetError::Fbx(f) => writer_kind(f.is_output()),
         _ => ErrorKind::Other,
+    }
+}
+
+fn synth_kind(s: &SynthError) -> ErrorKind {
+    match s {
+        SynthError::Output(_) => ErrorKind::Output,
+        SynthError::Encode { source, .. } => {
+            writer_kind(matches!(source, image::ImageError::IoError(_)))
+        }
+        SynthError::Take(_) => ErrorKind::BadInput,
+        SynthError::Config(_) | SynthError::Json(_) | SynthError::Motion(_) => ErrorKind::Other,
     }
 }
 
@@ -168,5 +191,12 @@ mod tests {
         assert_eq!(Error::from(nw).kind(), ErrorKind::NoWalker);
         let full = ExportError::Bvh(BvhError::Io(std::io::Error::other("disk full")));
         assert_eq!(Error::from(full).kind(), ErrorKind::Output);
+        let synth = SynthError::Output(OutputError::Exists { path: "s".into() });
+        assert_eq!(Error::from(synth).kind(), ErrorKind::Output);
+        #[cfg(feature = "cli")]
+        {
+            let batch = BatchError::Output(OutputError::Exists { path: "b".into() });
+            assert_eq!(Error::from(batch).kind(), ErrorKind::Output);
+        }
     }
 }

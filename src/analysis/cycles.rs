@@ -311,17 +311,65 @@ fn numbered(cycles: &[Cycle]) -> Vec<(usize, &Cycle)> {
         .collect()
 }
 
+/// One row of `cycles.csv`: one sample of one cycle of one leg.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CycleRow {
+    /// The leg whose heel strikes bound the cycle.
+    pub leg: Leg,
+    /// The leg's cycle number, from 1, in time order.
+    pub cycle: usize,
+    /// Percent of the cycle, 0 (heel strike) to 100 (the next heel strike of the same foot).
+    pub percent: usize,
+    /// Hip flexion, degrees.
+    pub hip_deg: f64,
+    /// Knee flexion, degrees.
+    pub knee_deg: f64,
+    /// Ankle dorsiflexion, degrees.
+    pub ankle_deg: f64,
+    /// Pelvic axial rotation, this leg's side forward positive, degrees.
+    pub pelvis_rotation_deg: f64,
+}
+
+/// The rows of `cycles.csv` ([`cycles_csv`] writes exactly these), [`CYCLE_SAMPLES`] per cycle, in the
+/// order of `cycles`.
+pub fn cycle_rows(cycles: &[Cycle]) -> Vec<CycleRow> {
+    numbered(cycles)
+        .into_iter()
+        .flat_map(|(n, c)| {
+            (0..CYCLE_SAMPLES).map(move |i| CycleRow {
+                leg: Leg::from(c.side),
+                cycle: n,
+                percent: i,
+                hip_deg: c.values[0][i],
+                knee_deg: c.values[1][i],
+                ankle_deg: c.values[2][i],
+                pelvis_rotation_deg: c.values[3][i],
+            })
+        })
+        .collect()
+}
+
+/// The rows of `cycles.csv` for `capture`: its cycles between the events [`events::detect`] finds (what
+/// `gaitcap capture` writes beside it, unrounded).
+pub fn of_capture(capture: &Capture) -> Vec<CycleRow> {
+    cycle_rows(&cycles(capture, &events::detect(capture)))
+}
+
 /// `cycles.csv`: `leg,cycle,percent,hip_deg,knee_deg,ankle_deg,pelvis_rotation_deg`, 101 rows per cycle.
 pub fn cycles_csv(cycles: &[Cycle]) -> String {
     let mut s = String::from("leg,cycle,percent,hip_deg,knee_deg,ankle_deg,pelvis_rotation_deg\n");
-    for (n, c) in numbered(cycles) {
-        for i in 0..CYCLE_SAMPLES {
-            let _ = write!(s, "{},{n},{i}", side_label(c.side));
-            for v in &c.values {
-                let _ = write!(s, ",{:.3}", v[i]);
-            }
-            s.push('\n');
-        }
+    for r in cycle_rows(cycles) {
+        let _ = writeln!(
+            s,
+            "{},{},{},{:.3},{:.3},{:.3},{:.3}",
+            r.leg.name(),
+            r.cycle,
+            r.percent,
+            r.hip_deg,
+            r.knee_deg,
+            r.ankle_deg,
+            r.pelvis_rotation_deg
+        );
     }
     s
 }

@@ -55,7 +55,9 @@ pub use shape::{
     fit_ellipse, measure_body, remove_row_background, shape_template, template_score, BodyBox,
     BodyBoxConfig, Ellipse, EllipseFitConfig, EllipsePrior, ShapeConfig, TemplateConfig,
 };
-pub use velocity::{coarse_candidates, lag_spectrum, Coarse, Projections};
+pub use velocity::{
+    alias_free_spectrum, coarse_candidates, lag_spectrum, locate_1d, Coarse, Projections,
+};
 
 use crate::body::Direction;
 use crate::body::{Proportions, WINTER};
@@ -110,15 +112,24 @@ pub struct GlobalConfig {
     /// Frame lag of the coarse velocity spectrum, seconds (default 0.2 s: long enough for a slow walker to
     /// move a few coarse columns, short enough that the torso looks the same).
     pub lag_s: f64,
+    /// The coarse spectrum is also taken at this fraction of [`Self::lag_s`] (default 0.6: 3 frames to 5
+    /// at 25 fps); when the candidates of the one lag hold no walker, those that peak at both lags are
+    /// screened instead: a striped object (the slats of a hand-cart) correlates with itself at every whole
+    /// number of stripe periods, a comb of false velocities that can take every candidate slot and sits
+    /// elsewhere at another lag, while a real motion peaks at its velocity at both. (Not always: two lags'
+    /// minimum can merge two walkers a couple of bins apart, so it is the fallback.) At 1 (or a lag of 1
+    /// frame) only the one lag is used.
+    #[serde(default = "default_alias_lag_fraction")]
+    pub alias_lag_fraction: f64,
     /// Largest number of velocity candidates examined with Eq. 1 (default 6).
     pub max_candidates: usize,
     /// Candidates weaker than this fraction of the strongest spectrum peak are ignored (default 0.02: a
     /// distractor with 50 times the walker's edge energy still leaves the walker a candidate).
     pub candidate_min_ratio: f64,
     /// A coarse spectrum peak is a candidate when no bin within this many of it is higher (default 1: every
-    /// local maximum). With 2, a walker moving 2.5 bins (2 px/frame) slower than a brighter second walker in
-    /// the same direction was never a candidate (synthetic seed 30 at 720x576), and the capture followed
-    /// the other walker; weaker spurious maxima are kept out by `candidate_min_ratio` and `max_candidates`.
+    /// local maximum: a wider radius hides a slower walker beside a brighter one moving the same way,
+    /// `docs/method.md` 0.1); weaker spurious maxima are kept out by `candidate_min_ratio` and
+    /// `max_candidates`.
     #[serde(default = "default_peak_radius_bins")]
     pub peak_radius_bins: usize,
     /// Grid points refining each candidate over ±2 coarse velocity bins (default 9, half a bin apart: the
@@ -127,8 +138,8 @@ pub struct GlobalConfig {
     pub refine_grid: usize,
     /// How many times a candidate's grid may move half its width towards a best point at its end before
     /// the candidate is dropped for want of an interior maximum (default 2, so up to 4 bins from the
-    /// coarse peak): in a cluttered synthetic scene (seed 22) the walker's coarse peak lay 1.9 bins from
-    /// its velocity, the grid's best point fell on its end, and every candidate was dropped.
+    /// coarse peak: in clutter a walker's coarse peak can lie almost 2 bins from its velocity, so the grid's
+    /// best point falls on its end, `docs/method.md` 0.1).
     #[serde(default = "default_refine_extensions")]
     pub refine_extensions: usize,
     /// Golden-section steps after the grid, between the best grid point's neighbours (default 10: the
@@ -170,6 +181,10 @@ fn default_refine_extensions() -> usize {
     2
 }
 
+fn default_alias_lag_fraction() -> f64 {
+    0.6
+}
+
 fn default_peak_radius_bins() -> usize {
     1
 }
@@ -183,6 +198,7 @@ impl Default for GlobalConfig {
             coarse_height_px: 144,
             coarse_bands: 32,
             lag_s: 0.2,
+            alias_lag_fraction: default_alias_lag_fraction(),
             max_candidates: 6,
             candidate_min_ratio: 0.02,
             peak_radius_bins: default_peak_radius_bins(),
@@ -437,7 +453,7 @@ pub enum GlobalError {
         min_energy: u64,
     },
     /// Motion, but nothing that looks like a walker.
-    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame), below {min_ncc:.2} or at an implausible speed for its size\n\nhint: gaitcap captures a person walking across a side-on view; a person walking towards or away from the camera, or a moving object that is not a person, is not captured")]
+    #[error("no moving walker: {candidates} moving objects examined, best shape-template correlation {best_ncc:.2} (at {best_velocity:.2} px/frame, {best_height_px:.0} px tall), {}\n\nhint: gaitcap captures a person walking across a side-on view; a person walking towards or away from the camera, or a moving object that is not a person, is not captured", rejection(*.best_ncc, *.min_ncc, *.best_plausible))]
     NoWalker {
         /// Candidates examined.
         candidates: usize,
@@ -445,6 +461,10 @@ pub enum GlobalError {
         best_ncc: f64,
         /// Its velocity.
         best_velocity: f64,
+        /// Its height in the accumulation, px.
+        best_height_px: f64,
+        /// Its speed is plausible for its height.
+        best_plausible: bool,
         /// Threshold.
         min_ncc: f64,
     },
@@ -500,18 +520,9 @@ pub enum GlobalError {
     },
 }
 
-pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
-    let positive = [
-        ("min_speed_heights_per_s", c.min_speed_heights_per_s),
-        ("max_speed_heights_per_s", c.max_speed_heights_per_s),
-        ("min_height_fraction", c.min_height_fraction),
-        ("lag_s", c.lag_s),
-        ("track_reach", c.track_reach),
-        ("step_period_s.0", c.step_period_s.0),
-        ("step_period_s.1", c.step_period_s.1),
-        ("leg_region.outer", c.leg_region.outer),
-    ];
-    for (name, value) in positive {
+/// The first of `settings` (name, value) that is not a positive finite number, as an error.
+pub(crate) fn check_positive(settings: &[(&'static str, f64)]) -> Result<(), GlobalError> {
+    for &(name, value) in settings {
         if !(value.is_finite() && value > 0.0) {
             return Err(GlobalError::BadConfig {
                 name,
@@ -520,6 +531,35 @@ pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
             });
         }
     }
+    Ok(())
+}
+
+/// Why the best-shaped candidate of a [`GlobalError::NoWalker`] was not taken, stated once and true.
+fn rejection(ncc: f64, min_ncc: f64, plausible: bool) -> String {
+    match (ncc < min_ncc, plausible) {
+        (true, true) => format!("below the {min_ncc:.2} a walker needs"),
+        (true, false) => format!(
+            "below the {min_ncc:.2} a walker needs, and at a speed no walker of its height walks"
+        ),
+        (false, _) => format!(
+            "enough for a walker ({min_ncc:.2}), but at a speed no walker of its height walks"
+        ),
+    }
+}
+
+pub(crate) fn check_config(c: &GlobalConfig) -> Result<(), GlobalError> {
+    let positive = [
+        ("min_speed_heights_per_s", c.min_speed_heights_per_s),
+        ("max_speed_heights_per_s", c.max_speed_heights_per_s),
+        ("min_height_fraction", c.min_height_fraction),
+        ("lag_s", c.lag_s),
+        ("alias_lag_fraction", c.alias_lag_fraction),
+        ("track_reach", c.track_reach),
+        ("step_period_s.0", c.step_period_s.0),
+        ("step_period_s.1", c.step_period_s.1),
+        ("leg_region.outer", c.leg_region.outer),
+    ];
+    check_positive(&positive)?;
     if c.max_speed_heights_per_s <= c.min_speed_heights_per_s {
         return Err(GlobalError::BadConfig {
             name: "max_speed_heights_per_s",
@@ -809,3 +849,33 @@ pub fn benchmark(
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod rejection_tests {
+    use super::GlobalError;
+
+    fn no_walker(best_ncc: f64, best_plausible: bool) -> String {
+        GlobalError::NoWalker {
+            candidates: 6,
+            best_ncc,
+            best_velocity: -10.3,
+            best_height_px: 120.0,
+            best_plausible,
+            min_ncc: 0.25,
+        }
+        .to_string()
+    }
+
+    #[test]
+    fn the_no_walker_message_gives_the_true_reason() {
+        let m = no_walker(0.28, false);
+        assert!(!m.contains("below"), "{m}");
+        assert!(m.contains("0.28 (at -10.30 px/frame, 120 px tall), enough for a walker (0.25), but at a speed no walker of its height walks"), "{m}");
+        let m = no_walker(0.11, true);
+        assert!(
+            m.contains("0.11 (at -10.30 px/frame, 120 px tall), below the 0.25 a walker needs\n"),
+            "{m}"
+        );
+        assert!(no_walker(0.11, false).contains("below the 0.25 a walker needs, and at a speed"));
+    }
+}

@@ -11,6 +11,7 @@ use serde::Deserialize;
 
 use super::{check_size, shown, Frame, InputConfig, IoError, SequenceInfo};
 use crate::io::plane::Plane;
+use crate::io::working::Reduction;
 
 /// What ffprobe says of a video's first video stream.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +24,35 @@ pub struct VideoInfo {
     pub fps: f64,
     /// Frame count if the container states it.
     pub frames: Option<usize>,
+    /// How the luma plane can be taken as gray without a full-frame conversion.
+    pub luma: Luma,
+}
+
+/// What a video's first plane is, for a reduced decode that takes it as gray directly (`extractplanes`,
+/// about free) instead of converting every full-size frame (which costs as much as decoding it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Luma {
+    /// Y'CbCr in limited range (16-235): taken and expanded to 0-255 after the reduction, as ffmpeg's own
+    /// conversion to gray expands it.
+    Limited,
+    /// Y'CbCr in full range (`yuvj*` or `color_range=pc`): taken as it is.
+    Full,
+    /// Not Y'CbCr (RGB, gray, palette): converted.
+    Other,
+}
+
+fn luma(pix_fmt: Option<&str>, range: Option<&str>) -> Luma {
+    match pix_fmt {
+        Some(f) if f.starts_with("yuvj") => Luma::Full,
+        Some(f) if f.starts_with("yuv") || f.starts_with("nv") => {
+            if range == Some("pc") {
+                Luma::Full
+            } else {
+                Luma::Limited
+            }
+        }
+        _ => Luma::Other,
+    }
 }
 
 #[derive(Deserialize)]
@@ -38,6 +68,8 @@ struct ProbeStream {
     avg_frame_rate: Option<String>,
     r_frame_rate: Option<String>,
     nb_frames: Option<String>,
+    pix_fmt: Option<String>,
+    color_range: Option<String>,
 }
 
 fn rate(text: Option<&str>) -> Option<f64> {
@@ -84,7 +116,7 @@ pub fn probe_video(path: &Path) -> Result<VideoInfo, IoError> {
             "-select_streams",
             "v:0",
             "-show_entries",
-            "stream=width,height,avg_frame_rate,r_frame_rate,nb_frames",
+            "stream=width,height,avg_frame_rate,r_frame_rate,nb_frames,pix_fmt,color_range",
             "-of",
             "json",
         ])
@@ -120,6 +152,7 @@ pub fn probe_video(path: &Path) -> Result<VideoInfo, IoError> {
         height,
         fps,
         frames: s.nb_frames.and_then(|n| n.parse().ok()),
+        luma: luma(s.pix_fmt.as_deref(), s.color_range.as_deref()),
     })
 }
 
@@ -142,12 +175,46 @@ impl VideoStream {
     /// # Errors
     /// If ffmpeg/ffprobe is missing, the video cannot be opened, or its frames exceed the size limit.
     pub fn open(path: &Path, config: &InputConfig) -> Result<Self, IoError> {
+        Self::open_reduced(path, config, None)
+    }
+
+    /// [`Self::open`], with ffmpeg cropping and reducing each frame to gray at `reduction` inside the
+    /// decoder, so full-resolution frames never leave it; [`Self::info`] then gives the reduced size.
+    ///
+    /// # Errors
+    /// As [`Self::open`]; a reduction is gray only.
+    pub fn open_reduced(
+        path: &Path,
+        config: &InputConfig,
+        reduction: Option<&Reduction>,
+    ) -> Result<Self, IoError> {
         let probe = probe_video(path)?;
         check_size(path, probe.width, probe.height)?;
         let pix_fmt = if config.keep_colour { "rgb24" } else { "gray" };
-        let mut child = Command::new("ffmpeg")
-            .args(["-nostdin", "-v", "error", "-i"])
-            .arg(path)
+        let mut command = Command::new("ffmpeg");
+        command.args(["-nostdin", "-v", "error", "-i"]).arg(path);
+        let (mut width, mut height) = (probe.width as usize, probe.height as usize);
+        if let Some(r) = reduction {
+            if config.keep_colour {
+                return Err(IoError::Video {
+                    path: shown(path),
+                    reason: "a reduced decode is gray only".into(),
+                });
+            }
+            // The luma plane taken as it is, so the crop is not held to the chroma grid and no full-size
+            // frame is converted; limited range expanded on the reduced frame, as `-pix_fmt gray` would.
+            let filter = match probe.luma {
+                Luma::Limited => format!(
+                    "extractplanes=y,{},lut=c0='clip((val-16)*255/219,0,255)'",
+                    r.ffmpeg_filter()
+                ),
+                Luma::Full => format!("extractplanes=y,{}", r.ffmpeg_filter()),
+                Luma::Other => format!("format=gray,{}", r.ffmpeg_filter()),
+            };
+            command.args(["-vf", &filter]);
+            (width, height) = r.output_size();
+        }
+        let mut child = command
             .args(["-map", "0:v:0", "-f", "rawvideo", "-pix_fmt", pix_fmt, "-"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -165,8 +232,8 @@ impl VideoStream {
         });
         Ok(Self {
             info: SequenceInfo {
-                width: probe.width as usize,
-                height: probe.height as usize,
+                width,
+                height,
                 fps: config.fps.unwrap_or(probe.fps),
                 frames: probe.frames.unwrap_or(0),
                 source: path.to_path_buf(),
@@ -300,5 +367,15 @@ mod tests {
         assert_eq!(rate(Some("0/0")), None);
         assert_eq!(rate(Some("25")), Some(25.0));
         assert_eq!(rate(None), None);
+    }
+
+    #[test]
+    fn luma_ranges_follow_the_pixel_format() {
+        assert_eq!(luma(Some("yuv420p"), None), Luma::Limited);
+        assert_eq!(luma(Some("yuv420p"), Some("tv")), Luma::Limited);
+        assert_eq!(luma(Some("yuv420p"), Some("pc")), Luma::Full);
+        assert_eq!(luma(Some("yuvj420p"), None), Luma::Full);
+        assert_eq!(luma(Some("rgb24"), None), Luma::Other);
+        assert_eq!(luma(None, None), Luma::Other);
     }
 }

@@ -188,6 +188,18 @@ pub enum Param {
     KneeSwing,
 }
 
+impl Param {
+    /// The joints' offsets and amplitude scales, hip to ankle: the parameters every descent adjusts.
+    pub const JOINTS: [Param; 6] = [
+        Param::HipOffset,
+        Param::HipScale,
+        Param::KneeOffset,
+        Param::KneeScale,
+        Param::AnkleOffset,
+        Param::AnkleScale,
+    ];
+}
+
 impl GaitParams {
     /// These parameters with `param` changed by `d` (not clamped).
     pub fn nudged(mut self, param: Param, d: f64) -> Self {
@@ -394,6 +406,9 @@ pub struct Model<'a> {
     pub widths: LegWidths,
     /// Hip joint separation in pixels.
     pub hip_separation_px: f64,
+    /// How far the hip joints sit behind the track's pelvis (the trunk's centre), pixels
+    /// ([`Proportions::hip_behind_trunk`]).
+    pub hip_behind_px: f64,
     /// Occlusion model.
     pub occlusion: &'a Occlusion,
     /// The track.
@@ -416,6 +431,7 @@ impl<'a> Model<'a> {
             geometry: LegGeometry::new(p, track.height_px),
             widths: LegWidths::prior(p, track.height_px),
             hip_separation_px: p.hip_joint_separation() * track.height_px,
+            hip_behind_px: p.hip_behind_trunk * track.height_px,
             occlusion,
             track,
             motion: *motion,
@@ -452,7 +468,7 @@ impl<'a> Model<'a> {
             * (2.0 * tau * (phase_r - m.vertical_low_phase)).cos();
         let base = self.track.pelvis_px[k];
         let pelvis = DVec2::new(
-            base[0] + params.pelvis_offset_px[0],
+            base[0] + params.pelvis_offset_px[0] - dir.sign() * self.hip_behind_px,
             base[1] + params.pelvis_offset_px[1] + dy,
         );
         let (hip_l, hip_r) = hip_positions(pelvis, rotation, self.hip_separation_px, dir);
@@ -552,7 +568,7 @@ impl<'a> Model<'a> {
             let hidden = far.then(|| self.occlusion.far_at(pose.phase));
             // The back edges end at the bent knee's inner corner: their points are spread over the edge
             // up to it, so a bent knee puts none inside the leg (which biased the fit towards a straighter
-            // knee in swing: 15-20 deg too little flexion on wide trousers).
+            // knee in swing, `docs/method.md` 0.1).
             let [cut_thigh, cut_shank] =
                 inner_knee_cut(&self.widths, &self.geometry, pose.knee_deg);
             for side in [true, false] {
@@ -801,13 +817,8 @@ pub fn refine(
         Param::Period,
         Param::PelvisX,
         Param::PelvisY,
-        Param::HipOffset,
-        Param::HipScale,
-        Param::KneeOffset,
-        Param::KneeScale,
-        Param::AnkleOffset,
-        Param::AnkleScale,
     ];
+    params.extend(Param::JOINTS);
     // The knee's timing and swing hump only where the config fits them.
     if cfg.knee_timing {
         params.push(Param::KneeShift);

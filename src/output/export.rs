@@ -1,6 +1,7 @@
 //! Writing a rigged capture in the formats animators and engines take: BVH (with a CSV of confidence and
 //! gait events beside it), glTF 2.0 (`.gltf` + `.bin` and `.glb`), USD (`.usda`), the camera (`camera.json`),
-//! the root curve of an in-place export, and the leg contours as an SVG sequence.
+//! FBX (Blender's own exporter run on the GLB, [`crate::output::fbx`]), the root curve of an in-place export,
+//! and the leg contours as an SVG sequence.
 //!
 //! Every file is staged and renamed into the output folder only when all are complete
 //! ([`crate::output::StagedFiles`]); files of the same names are not overwritten without `--force`.
@@ -17,6 +18,7 @@ use crate::exporters::bvh::{self, BvhOptions, BvhUnits};
 use crate::exporters::gltf::{self, GltfOptions};
 use crate::exporters::usd::{self, UsdOptions};
 use crate::exporters::{CameraFile, GaitEventKind, Side};
+use crate::output::fbx::{Facing, FbxConverter, FbxError, FbxSettings};
 use crate::output::{OutputError, Overwrite, StagedFiles};
 use crate::rig::Rig;
 
@@ -36,11 +38,30 @@ pub enum Format {
     /// C3D `.c3d` for gait laboratories: joints in mm, angles as Plug-in Gait points, gait events
     /// (`crate::output::c3d`); not among the defaults.
     C3d,
+    /// FBX `.fbx` for Unity, Unreal and Mixamo, written by Blender's FBX exporter from the GLB (needs Blender
+    /// or a Python with `bpy`; not in the default set).
+    Fbx,
 }
 
 impl Format {
     /// The animation formats, the default of `gaitcap export` and `gaitcap capture` (C3D is asked for by name).
     pub const ALL: [Format; 4] = [Format::Bvh, Format::Gltf, Format::Glb, Format::Usd];
+
+    /// The FBX converter `formats` need: found when they hold FBX, `None` otherwise. Look it up before a long
+    /// capture, so that a missing Blender is reported at once.
+    ///
+    /// # Errors
+    /// As [`FbxConverter::find`].
+    pub fn converter(
+        formats: &[Format],
+        settings: &FbxSettings,
+    ) -> Result<Option<FbxConverter>, FbxError> {
+        if formats.contains(&Format::Fbx) {
+            FbxConverter::find(settings.converter.as_deref()).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
 }
 
 /// Length unit of BVH files.
@@ -65,6 +86,8 @@ pub struct ExportConfig {
     pub bvh_units: Units,
     /// Also write the leg contours as `contours/NNNNNN.svg`.
     pub contours_svg: bool,
+    /// Where the FBX converter is.
+    pub fbx: FbxSettings,
 }
 
 impl Default for ExportConfig {
@@ -74,6 +97,7 @@ impl Default for ExportConfig {
             name: "walk".into(),
             bvh_units: Units::Cm,
             contours_svg: true,
+            fbx: FbxSettings::default(),
         }
     }
 }
@@ -93,6 +117,9 @@ pub enum ExportError {
     /// Camera file.
     #[error("cannot export the camera")]
     Camera(#[from] crate::exporters::CameraError),
+    /// FBX conversion.
+    #[error(transparent)]
+    Fbx(#[from] FbxError),
     /// Writing files.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -130,12 +157,19 @@ pub fn write_all(
     cfg: &ExportConfig,
     overwrite: Overwrite,
 ) -> Result<Vec<PathBuf>, ExportError> {
+    let converter = Format::converter(&cfg.formats, &cfg.fbx)?;
     let staged = StagedFiles::new(dir, overwrite)?;
     let out = staged.path();
     let name = &cfg.name;
     let contiguous = rig.motion.to_contiguous();
     for format in &cfg.formats {
         match format {
+            Format::Fbx => {
+                let converter = converter.as_ref().ok_or_else(|| FbxError::NotFound {
+                    tried: "nothing".into(),
+                })?;
+                write_fbx(converter, out, name, rig)?;
+            }
             Format::Bvh => {
                 let units = match cfg.bvh_units {
                     Units::M => BvhUnits::Metres,
@@ -210,6 +244,27 @@ pub fn write_all(
     Ok(staged.commit()?)
 }
 
+/// Writes `NAME.fbx` into `out` (staging) from a GLB made in a work folder that is removed before the staged
+/// files are committed.
+fn write_fbx(
+    converter: &FbxConverter,
+    out: &Path,
+    name: &str,
+    rig: &Rig,
+) -> Result<(), ExportError> {
+    let work = out.join(".fbx-work");
+    std::fs::create_dir_all(&work).map_err(io_err(&work))?;
+    let glb = work.join(format!("{name}.glb"));
+    let opts = GltfOptions {
+        binary: true,
+        ..GltfOptions::default()
+    };
+    gltf::write(&glb, &rig.skeleton, &rig.motion, Some(&rig.camera), &opts)?;
+    converter.convert(&glb, &out.join(format!("{name}.fbx")), Facing::PlusX, &work)?;
+    std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
+    Ok(())
+}
+
 fn has_contours(capture: &Capture) -> bool {
     capture
         .per_frame
@@ -252,8 +307,12 @@ fn usd_points(points: &[glam::DVec3]) -> String {
 fn contours_usda(rig: &Rig, capture: &Capture) -> String {
     let half_hips = 0.5
         * f64::from(
-            rig.skeleton.joints()[crate::rig::joints::LEG_R].offset_m.z
-                - rig.skeleton.joints()[crate::rig::joints::LEG_L].offset_m.z,
+            rig.skeleton.joints()[crate::rig::joints::LEG_R.index()]
+                .offset_m
+                .z
+                - rig.skeleton.joints()[crate::rig::joints::LEG_L.index()]
+                    .offset_m
+                    .z,
         );
     let fps = capture.source.fps;
     let (first, last) = (
@@ -300,14 +359,7 @@ fn contours_usda(rig: &Rig, capture: &Capture) -> String {
 /// gap, per-joint confidence of the measured joints, and the gait events at that frame.
 fn bvh_csv(rig: &Rig, contiguous: &crate::exporters::Motion) -> String {
     let joints = rig.skeleton.joints();
-    let measured: Vec<usize> = rig.motion.extras["measured_joints"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|n| n.as_str().and_then(|n| rig.skeleton.find(n)))
-                .collect()
-        })
-        .unwrap_or_default();
+    let measured: Vec<usize> = rig.measured_joints.iter().map(|j| j.index()).collect();
     let mut s = String::from("bvh_frame,source_frame,time_s,filled");
     for &j in &measured {
         let _ = write!(s, ",confidence_{}", joints[j].name);

@@ -17,6 +17,7 @@ use crate::cli::batch::{is_collection, Shard, CAPTURE_FILE};
 use crate::cli::exit::Lib;
 use crate::config;
 use crate::output::export::{write_all, ExportConfig, Format};
+use crate::output::fbx::FbxSettings;
 use crate::output::{write_bytes_atomic, Overwrite, StagedDir};
 use crate::pipeline::{CaptureOptions, PipelineConfig, Stage};
 use crate::rig::{self, Arms, RigConfig};
@@ -64,9 +65,13 @@ pub struct Args {
     /// Frame rate (default: the video's own, or 25 for a frame folder)
     #[arg(long)]
     pub fps: Option<f64>,
-    /// Export formats, comma separated: bvh, gltf, glb, usd, c3d (`none` for capture.json and the tables only)
+    /// Export formats, comma separated: bvh, gltf, glb, usd, fbx, c3d (`none` for capture.json and the tables only)
     #[arg(long, value_delimiter = ',', default_values = ["bvh", "gltf", "glb", "usd"])]
     pub format: Vec<String>,
+    /// For --format fbx: a Blender executable or a Python with bpy (default: $GAITCAP_BLENDER, a
+    /// .venv/bin/python with bpy in or above the current folder or gaitcap's, `blender` on PATH)
+    #[arg(long, value_name = "PATH")]
+    pub blender: Option<PathBuf>,
     /// Arm motion in the exports: at rest (not measured) or a normative swing marked as synthesised
     #[arg(long, value_enum, default_value_t = Arms::Rest)]
     pub arms: Arms,
@@ -163,7 +168,9 @@ fn formats(names: &[String]) -> Result<Vec<Format>> {
         .iter()
         .map(|n| {
             <Format as clap::ValueEnum>::from_str(n, true).map_err(|_| {
-                anyhow::anyhow!("unknown export format `{n}`; use bvh, gltf, glb, usd, c3d or none")
+                anyhow::anyhow!(
+                    "unknown export format `{n}`; use bvh, gltf, glb, usd, fbx, c3d or none"
+                )
             })
         })
         .collect()
@@ -176,6 +183,8 @@ pub(crate) struct Settings {
     pub pipeline: PipelineConfig,
     /// Export formats.
     pub formats: Vec<Format>,
+    /// The FBX converter (found before any capture starts).
+    pub fbx: FbxSettings,
     /// Arm motion in the exports.
     pub arms: Arms,
     /// Whether an output folder holding results may be replaced.
@@ -254,25 +263,29 @@ pub(crate) fn capture_one(
     let json = serde_json::to_vec_pretty(&capture)?;
     write_bytes_atomic(&staged.path().join(CAPTURE_FILE), &json).lib()?;
     crate::output::tables::write_tables(staged.path(), &capture).lib()?;
+    // One rig's settings for the exports and the report's measure of them.
+    let rig_cfg = RigConfig {
+        arms: settings.arms,
+        ..RigConfig::default()
+    };
     if !settings.formats.is_empty() {
-        let rig = rig::build(
-            &capture,
-            &RigConfig {
-                arms: settings.arms,
-                ..RigConfig::default()
-            },
-        )
-        .lib()?;
+        let rig = rig::build(&capture, &rig_cfg).lib()?;
         let export = ExportConfig {
             formats: settings.formats.clone(),
+            fbx: settings.fbx.clone(),
             ..ExportConfig::default()
         };
         write_all(staged.path(), &rig, &capture, &export, Overwrite::Refuse).lib()?;
     }
     progress("writing report.html".into());
-    crate::report::html::write(&staged.path().join("report.html"), &capture, target.input)
-        .lib()
-        .context("cannot write report.html")?;
+    crate::report::html::write(
+        &staged.path().join("report.html"),
+        &capture,
+        target.input,
+        &rig_cfg,
+    )
+    .lib()
+    .context("cannot write report.html")?;
     let dir = staged.commit().lib()?;
     Ok(Captured {
         capture,
@@ -290,9 +303,21 @@ pub fn run(args: &Args) -> Result<()> {
     if args.settings.print(&pipeline)? {
         return Ok(());
     }
+    let formats = formats(&args.format)?;
+    // A missing Blender is reported before minutes of capture, not after.
+    let converter = Format::converter(
+        &formats,
+        &FbxSettings {
+            converter: args.blender.clone(),
+        },
+    )
+    .lib()?;
     let settings = Settings {
         pipeline,
-        formats: formats(&args.format)?,
+        formats,
+        fbx: FbxSettings {
+            converter: converter.map(|c| c.program().to_path_buf()),
+        },
         arms: args.arms,
         overwrite: if args.force {
             Overwrite::Force
