@@ -6,6 +6,7 @@ import builtins
 import json
 import os
 import struct
+import subprocess
 import zlib
 from pathlib import Path
 
@@ -13,32 +14,55 @@ import numpy as np
 import pytest
 
 import gaitcap
-from conftest import SAMPLE
+from conftest import SAMPLE, gaitcap_binary
+
+
+CYCLES_CSV_COLUMNS = ["leg", "cycle", "percent", "hip_deg", "knee_deg", "ankle_deg", "pelvis_rotation_deg"]
 
 
 def test_cycles_are_101_rows_from_heel_strike_to_heel_strike(walk: gaitcap.Capture) -> None:
     df = walk.cycles
-    assert list(df.columns) == [
-        "leg", "cycle", "percent", "frame", "hip_deg", "knee_deg", "ankle_deg", "pelvis_rotation_deg",
-    ]
+    assert list(df.columns) == CYCLES_CSV_COLUMNS
     assert set(df["leg"]) == {"left", "right"}
-    strikes = {
-        leg: walk.events["frame"][(walk.events["leg"] == leg) & (walk.events["kind"] == "heel_strike")]
-        for leg in gaitcap.LEGS
-    }
     for (leg, cycle), rows in df.groupby(["leg", "cycle"]):
         assert list(rows["percent"]) == list(range(101))
-        start, end = rows["frame"].iloc[0], rows["frame"].iloc[-1]
-        assert start in strikes[leg] and end in strikes[leg]
-        # Each sample is the capture's angle at that (fractional) frame, linearly interpolated.
+        strikes = np.sort(walk.events["frame"][(walk.events["leg"] == leg) & (walk.events["kind"] == "heel_strike")])
         j = gaitcap.LEGS.index(leg)
-        for col, k in (("hip_deg", 0), ("knee_deg", 1), ("ankle_deg", 2)):
-            expect = np.interp(rows["frame"], walk.frames, walk.angles[:, j, k])
-            np.testing.assert_allclose(rows[col], expect, atol=1e-9)
-        np.testing.assert_allclose(
-            rows["pelvis_rotation_deg"], np.interp(rows["frame"], walk.frames, walk.pelvis_rotation_deg), atol=1e-9
-        )
+        # Pelvic rotation with this leg's side forward positive (cycles.csv): the right leg's is the capture's.
+        pelvis = walk.pelvis_rotation_deg * (1.0 if leg == "right" else -1.0)
+        curves = [walk.angles[:, j, 0], walk.angles[:, j, 1], walk.angles[:, j, 2], pelvis]
+        cols = ["hip_deg", "knee_deg", "ankle_deg", "pelvis_rotation_deg"]
+
+        def samples_between(start: float, end: float) -> bool:
+            t = start + (end - start) * rows["percent"].to_numpy() / 100.0
+            return all(np.allclose(rows[c], np.interp(t, walk.frames, v), rtol=0, atol=1e-9) for c, v in zip(cols, curves))
+
+        # Each sample is the capture's angle, linearly interpolated, between two successive heel strikes.
+        assert any(samples_between(a, b) for a, b in zip(strikes[:-1], strikes[1:])), (leg, cycle)
     assert sorted(df[df["leg"] == "left"]["cycle"].unique()) == list(range(1, df[df["leg"] == "left"]["cycle"].max() + 1))
+
+
+def test_cycles_are_the_table_of_cycles_csv(walk: gaitcap.Capture, tmp_path: Path) -> None:
+    exe = gaitcap_binary()
+    if exe is None:
+        pytest.skip("no gaitcap binary (set GAITCAP_BIN or build target/release/gaitcap)")
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(exe), "capture", str(SAMPLE / "frames"), "-o", str(out), "--height-m", "1.8186", "--format", "none"],
+        check=True,
+        capture_output=True,
+    )
+    lines = (out / "cycles.csv").read_text().splitlines()
+    assert lines[0].split(",") == CYCLES_CSV_COLUMNS
+    rows = [line.split(",") for line in lines[1:]]
+    df = walk.cycles
+    assert len(rows) == len(df) > 0
+    assert [r[0] for r in rows] == list(df["leg"])
+    assert [int(r[1]) for r in rows] == list(df["cycle"])
+    assert [int(r[2]) for r in rows] == list(df["percent"])
+    # cycles.csv keeps 3 decimals.
+    csv_values = np.array([[float(v) for v in r[3:]] for r in rows])
+    np.testing.assert_allclose(csv_values, df[CYCLES_CSV_COLUMNS[3:]].to_numpy(), rtol=0, atol=5.1e-4)
 
 
 def test_cycles_without_pandas_says_how_to_get_it(walk: gaitcap.Capture, monkeypatch: pytest.MonkeyPatch) -> None:
