@@ -611,6 +611,37 @@ mod tests {
     }
 
     #[test]
+    fn a_cycle_over_a_gap_is_left_out_and_the_rows_are_the_csv() {
+        let mut c = walker();
+        let full = Tables::of(&c);
+        c.per_frame.retain(|f| !(60..62).contains(&f.index));
+        let events = events::detect(&c);
+        let kept = cycles(&c, &events);
+        assert!(kept.iter().all(|k| k.end <= 59.0 + 1e-9 || k.start >= 62.0));
+        assert!(!kept.is_empty() && kept.len() < full.cycles.len());
+        let rows = cycle_rows(&kept);
+        assert_eq!(rows.len(), CYCLE_SAMPLES * kept.len());
+        let csv = cycles_csv(&kept);
+        for (line, r) in csv.lines().skip(1).zip(&rows) {
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(
+                cells[..3],
+                [r.leg.name(), &r.cycle.to_string(), &r.percent.to_string()]
+            );
+            let v: f64 = cells[4].parse().unwrap();
+            assert!((v - r.knee_deg).abs() <= 5e-4, "{line} {r:?}");
+        }
+        for leg in Leg::BOTH {
+            let numbers: Vec<usize> = rows
+                .iter()
+                .filter(|r| r.leg == leg && r.percent == 0)
+                .map(|r| r.cycle)
+                .collect();
+            assert_eq!(numbers, (1..=numbers.len()).collect::<Vec<_>>(), "{leg:?}");
+        }
+    }
+
+    #[test]
     fn the_normative_mean_deviates_by_nothing() {
         let norm = NormativeCurves::embedded();
         let curve = |j: Joint| -> Vec<f64> {
