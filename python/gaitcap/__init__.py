@@ -159,7 +159,8 @@ class Capture:
         (+ ``.bin``), ``NAME.glb``, ``NAME.usda``, plus ``camera.json``, the root curve and the contour SVGs.
         Returns the paths written.
 
-        ``formats``: any of :data:`FORMATS`; ``force``: overwrite files of the same names; ``arms``: ``"rest"``
+        ``formats``: any of :data:`FORMATS` (the default), ``"fbx"`` (needs Blender or a Python with ``bpy``)
+        and ``"c3d"`` (``docs/capture-format.md``); ``force``: overwrite files of the same names; ``arms``: ``"rest"``
         or ``"swing"`` (a normative swing, marked as synthesised); ``in_place``: remove the root's horizontal
         motion; ``loop``: cut one clean cycle that loops; ``bvh_units``: ``"cm"`` or ``"m"``.
 

@@ -237,7 +237,7 @@ impl Capture {
     ) -> PyResult<Vec<PathBuf>> {
         let formats = formats
             .iter()
-            .map(|f| named(f, "format", "bvh, gltf, glb or usd"))
+            .map(|f| named(f, "format", "bvh, gltf, glb, usd, fbx or c3d"))
             .collect::<PyResult<Vec<Format>>>()?;
         let rig_cfg = RigConfig {
             arms: named::<Arms>(arms, "arms", "rest or swing")?,

@@ -112,8 +112,8 @@ def test_export_refuses_to_overwrite_without_force(walk: gaitcap.Capture, tmp_pa
 
 
 def test_export_names_an_unknown_format(walk: gaitcap.Capture, tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="unknown format `fbx`"):
-        walk.export(tmp_path, ["bvh", "fbx"])
+    with pytest.raises(ValueError, match="unknown format `obj`; use bvh, gltf, glb, usd, fbx or c3d"):
+        walk.export(tmp_path, ["bvh", "obj"])
     with pytest.raises(ValueError, match="unknown arms"):
         walk.export(tmp_path, ["bvh"], arms="wave")
     assert not any(tmp_path.iterdir())
