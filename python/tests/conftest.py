@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 from pathlib import Path
 from typing import Optional
 
@@ -36,3 +37,19 @@ def walk() -> gaitcap.Capture:
 @pytest.fixture(scope="session")
 def truth() -> gaitcap.Capture:
     return gaitcap.load(SAMPLE / "truth.json")
+
+
+@pytest.fixture(scope="session")
+def cli_capture(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder `gaitcap capture` writes for the bundled walk (capture.json and the tables, no exports), made
+    once per session with the same height as :func:`walk`; skips when there is no binary."""
+    exe = gaitcap_binary()
+    if exe is None:
+        pytest.skip("no gaitcap binary (set GAITCAP_BIN or build target/release/gaitcap)")
+    out = tmp_path_factory.mktemp("cli") / "capture"
+    subprocess.run(
+        [str(exe), "capture", str(SAMPLE / "frames"), "-o", str(out), "--height-m", "1.8186", "--format", "none"],
+        check=True,
+        capture_output=True,
+    )
+    return out

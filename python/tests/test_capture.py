@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import threading
 import time
 import tomllib
@@ -13,7 +12,7 @@ import numpy as np
 import pytest
 
 import gaitcap
-from conftest import ROOT, SAMPLE, gaitcap_binary
+from conftest import ROOT, SAMPLE
 
 
 def test_version_is_the_crate_version() -> None:
@@ -74,16 +73,8 @@ def test_events_are_heel_strikes_and_toe_offs_near_the_truth(walk: gaitcap.Captu
         assert max(nearest) <= 2.0, (leg, found, truth_strikes[leg])
 
 
-def test_the_same_pipeline_as_the_command_line(walk: gaitcap.Capture, tmp_path: Path) -> None:
-    exe = gaitcap_binary()
-    if exe is None:
-        pytest.skip("no gaitcap binary (set GAITCAP_BIN or build target/release/gaitcap)")
-    out = tmp_path / "cli"
-    subprocess.run(
-        [str(exe), "capture", str(SAMPLE / "frames"), "-o", str(out), "--height-m", "1.8186", "--format", "none"],
-        check=True,
-        capture_output=True,
-    )
+def test_the_same_pipeline_as_the_command_line(walk: gaitcap.Capture, cli_capture: Path) -> None:
+    out = cli_capture
     cli = json.loads((out / "capture.json").read_text())
     ours = json.loads(walk.to_json())
     assert ours["subject"] == cli["subject"]

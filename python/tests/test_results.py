@@ -6,7 +6,6 @@ import builtins
 import json
 import os
 import struct
-import subprocess
 import zlib
 from pathlib import Path
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 
 import gaitcap
-from conftest import SAMPLE, gaitcap_binary
+from conftest import SAMPLE
 
 
 CYCLES_CSV_COLUMNS = ["leg", "cycle", "percent", "hip_deg", "knee_deg", "ankle_deg", "pelvis_rotation_deg"]
@@ -42,16 +41,8 @@ def test_cycles_are_101_rows_from_heel_strike_to_heel_strike(walk: gaitcap.Captu
     assert sorted(df[df["leg"] == "left"]["cycle"].unique()) == list(range(1, df[df["leg"] == "left"]["cycle"].max() + 1))
 
 
-def test_cycles_are_the_table_of_cycles_csv(walk: gaitcap.Capture, tmp_path: Path) -> None:
-    exe = gaitcap_binary()
-    if exe is None:
-        pytest.skip("no gaitcap binary (set GAITCAP_BIN or build target/release/gaitcap)")
-    out = tmp_path / "cli"
-    subprocess.run(
-        [str(exe), "capture", str(SAMPLE / "frames"), "-o", str(out), "--height-m", "1.8186", "--format", "none"],
-        check=True,
-        capture_output=True,
-    )
+def test_cycles_are_the_table_of_cycles_csv(walk: gaitcap.Capture, cli_capture: Path) -> None:
+    out = cli_capture
     lines = (out / "cycles.csv").read_text().splitlines()
     assert lines[0].split(",") == CYCLES_CSV_COLUMNS
     rows = [line.split(",") for line in lines[1:]]
