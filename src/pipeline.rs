@@ -14,6 +14,7 @@ use thiserror::Error;
 
 use crate::body::body2d::LegGeometry;
 use crate::body::PerLeg;
+use crate::capture::filter::{self, FilterConfig};
 use crate::capture::{assemble, Capture};
 use crate::config::ConfigError;
 use crate::contour::labelling::choose_near_leg;
@@ -48,6 +49,8 @@ pub struct PipelineConfig {
     pub contour: ContourConfig,
     /// Per-frame pose tracking between the model and the contours.
     pub track: TrackConfig,
+    /// The zero-lag low-pass on the capture's angles and joints.
+    pub filter: FilterConfig,
     /// The working resolution of large frames.
     pub working: WorkingConfig,
 }
@@ -64,6 +67,7 @@ impl Default for PipelineConfig {
             model: ModelConfig::default(),
             contour: ContourConfig::default(),
             track: TrackConfig::default(),
+            filter: FilterConfig::default(),
             working: WorkingConfig::default(),
         }
     }
@@ -99,6 +103,13 @@ impl PipelineConfig {
             if !(value.is_finite() && value > 0.0) {
                 return Err(range(key, value, "it must be a positive number of seconds"));
             }
+        }
+        if !(self.filter.cutoff_hz.is_finite() && self.filter.cutoff_hz > 0.0) {
+            return Err(range(
+                "filter.cutoff_hz",
+                self.filter.cutoff_hz,
+                "it must be a positive frequency in Hz",
+            ));
         }
         let w = &self.working;
         if !(w.target_height_px.is_finite() && w.target_height_px >= 50.0) {
@@ -452,7 +463,7 @@ pub fn run(
         ..gait
     };
     let finals = combine(&refit_frames, &contours);
-    let capture = assemble::assemble(
+    let mut capture = assemble::assemble(
         seq,
         &global,
         &gait,
@@ -462,6 +473,7 @@ pub fn run(
         cfg,
         params.period_frames,
     );
+    filter::apply(&mut capture, &cfg.filter);
     Ok(Outputs {
         edges,
         global,

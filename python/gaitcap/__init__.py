@@ -111,10 +111,11 @@ class Capture:
     @property
     def cycles(self) -> Any:
         """Every complete gait cycle of each leg (heel strike to the next heel strike of the same foot),
-        normalised to 0..100 % in 101 rows, as a pandas DataFrame with the columns of ``cycles.csv``: ``leg``,
-        ``cycle`` (1 for a leg's first complete cycle), ``percent``, ``frame`` (the fractional source frame
-        sampled), ``hip_deg``, ``knee_deg``, ``ankle_deg``, ``pelvis_rotation_deg``. A cycle over frames that
-        were not captured is left out. Needs pandas.
+        normalised to 0..100 % in 101 rows, as a pandas DataFrame: the table of ``cycles.csv``
+        (``docs/capture-format.md``), unrounded, with its columns ``leg``, ``cycle`` (1 for a leg's first
+        complete cycle), ``percent``, ``hip_deg``, ``knee_deg``, ``ankle_deg``, ``pelvis_rotation_deg`` (this
+        leg's side forward positive). A cycle over frames that were not captured, or far from one gait period
+        long, is left out. Needs pandas.
         """
         try:
             import pandas as pd
@@ -124,13 +125,12 @@ class Capture:
                 "install it with `pip install pandas` (or `pip install gaitcap[pandas]`)"
             ) from e
         legs, cycle, percent, columns = self._native.cycles()
-        frame, hip, knee, ankle, pelvis = (np.frombuffer(c, dtype="<f8").copy() for c in columns)
+        hip, knee, ankle, pelvis = (np.frombuffer(c, dtype="<f8").copy() for c in columns)
         return pd.DataFrame(
             {
                 "leg": pd.Series(legs, dtype="string"),
                 "cycle": np.asarray(cycle, dtype=np.int64),
                 "percent": np.asarray(percent, dtype=np.int64),
-                "frame": frame,
                 "hip_deg": hip,
                 "knee_deg": knee,
                 "ankle_deg": ankle,
@@ -159,7 +159,8 @@ class Capture:
         (+ ``.bin``), ``NAME.glb``, ``NAME.usda``, plus ``camera.json``, the root curve and the contour SVGs.
         Returns the paths written.
 
-        ``formats``: any of :data:`FORMATS`; ``force``: overwrite files of the same names; ``arms``: ``"rest"``
+        ``formats``: any of :data:`FORMATS` (the default), ``"fbx"`` (needs Blender or a Python with ``bpy``)
+        and ``"c3d"`` (``docs/capture-format.md``); ``force``: overwrite files of the same names; ``arms``: ``"rest"``
         or ``"swing"`` (a normative swing, marked as synthesised); ``in_place``: remove the root's horizontal
         motion; ``loop``: cut one clean cycle that loops; ``bvh_units``: ``"cm"`` or ``"m"``.
 

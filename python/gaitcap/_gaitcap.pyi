@@ -22,7 +22,7 @@ class Capture:
     def events(self) -> List[Tuple[float, str, str]]:
         """(frame, leg, kind) in time order."""
     def cycles(self) -> Tuple[List[str], List[int], List[int], List[bytes]]:
-        """leg, cycle, percent, and the bytes of frame, hip_deg, knee_deg, ankle_deg, pelvis_rotation_deg."""
+        """leg, cycle, percent, and the bytes of hip_deg, knee_deg, ankle_deg, pelvis_rotation_deg."""
     @property
     def fps(self) -> float: ...
     @property

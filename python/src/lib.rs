@@ -145,7 +145,7 @@ impl Capture {
     }
 
     /// The normalised cycles (the rows of `cycles.csv`) as columns: leg names, cycle numbers, percents, and
-    /// the bytes of frame, hip_deg, knee_deg, ankle_deg, pelvis_rotation_deg.
+    /// the bytes of hip_deg, knee_deg, ankle_deg, pelvis_rotation_deg.
     #[allow(clippy::type_complexity)]
     fn cycles<'py>(
         &self,
@@ -163,7 +163,6 @@ impl Capture {
             rows.iter().map(|r| r.cycle).collect(),
             rows.iter().map(|r| r.percent).collect(),
             vec![
-                column(|r| r.frame),
                 column(|r| r.hip_deg),
                 column(|r| r.knee_deg),
                 column(|r| r.ankle_deg),
@@ -238,7 +237,7 @@ impl Capture {
     ) -> PyResult<Vec<PathBuf>> {
         let formats = formats
             .iter()
-            .map(|f| named(f, "format", "bvh, gltf, glb or usd"))
+            .map(|f| named(f, "format", "bvh, gltf, glb, usd, fbx or c3d"))
             .collect::<PyResult<Vec<Format>>>()?;
         let rig_cfg = RigConfig {
             arms: named::<Arms>(arms, "arms", "rest or swing")?,
