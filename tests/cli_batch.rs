@@ -198,8 +198,9 @@ fn a_folder_of_sequences_with_a_bad_one_then_reruns_skip_and_force_redoes() {
     let stamp = modified(&cwd.join("out/a/capture.json"));
 
     // The summary file is never overwritten without --force, and that is checked before any work.
+    // Exit 5, "cannot write", as for a capture over existing results.
     let again = batch("out/run1.csv", &[]);
-    assert_code(&again, 1);
+    assert_code(&again, 5);
     assert!(
         text(&again.stderr).contains("out/run1.csv already exists"),
         "{}",
