@@ -1,7 +1,7 @@
 //! `gaitcap._gaitcap`: the extension module under the Python package `gaitcap` (python/gaitcap/).
 //!
-//! A thin shell over the library: [`capture`] runs [`gaitcap::capture`] (the command line's pipeline) with the
-//! GIL released, [`load`] reads a `capture.json`, and [`Capture`] hands its per-frame values to Python as flat
+//! A thin shell over the library: `capture` runs [`gaitcap::capture()`] (the command line's pipeline) with the
+//! GIL released, `load` reads a `capture.json`, and `Capture` hands its per-frame values to Python as flat
 //! little-endian `float64` bytes that the package shapes into numpy arrays (their layout is documented on each
 //! method and in `gaitcap/_gaitcap.pyi`). Exports go through [`gaitcap::output::export::write_all`], the
 //! command line's writer. A library error becomes `gaitcap.CaptureError` (one subclass per
