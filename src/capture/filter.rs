@@ -134,14 +134,7 @@ fn scalars(f: &mut FrameRecord) -> Vec<&mut f64> {
         out.push(&mut leg.hip_deg);
         out.push(&mut leg.knee_deg);
         out.push(&mut leg.ankle_deg);
-        let j = &mut leg.joints_px;
-        for p in [
-            &mut j.hip,
-            &mut j.knee,
-            &mut j.ankle,
-            &mut j.heel,
-            &mut j.toe,
-        ] {
+        for p in leg.joints_px.points_mut() {
             let [x, y] = p;
             out.push(x);
             out.push(y);

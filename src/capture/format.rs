@@ -67,6 +67,19 @@ pub struct LegJoints {
     pub toe: Px,
 }
 
+impl LegJoints {
+    /// The five points for writing, hip to toe (the order of the fields).
+    pub fn points_mut(&mut self) -> [&mut Px; 5] {
+        [
+            &mut self.hip,
+            &mut self.knee,
+            &mut self.ankle,
+            &mut self.heel,
+            &mut self.toe,
+        ]
+    }
+}
+
 /// One leg in one frame.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LegRecord {

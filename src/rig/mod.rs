@@ -514,14 +514,7 @@ fn diff_frame(a: &FrameRecord, b: &FrameRecord) -> FrameRecord {
     let travel = d.pelvis_px[0];
     d.pelvis_px[0] = 0.0;
     for leg in [&mut d.legs.left, &mut d.legs.right] {
-        let j = &mut leg.joints_px;
-        for p in [
-            &mut j.hip,
-            &mut j.knee,
-            &mut j.ankle,
-            &mut j.heel,
-            &mut j.toe,
-        ] {
+        for p in leg.joints_px.points_mut() {
             p[0] -= travel;
         }
     }
